@@ -1,0 +1,52 @@
+"""Hand layer forward+backward on CPU: ms per sample at batch 1, 64 and 1024.
+
+Baseline (same run): the same samples pushed through the layer one at a time, as a per-sample loop
+would. Run: `python -m benchmarks.bench_hand_layer`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+
+from pipeline.hand import HandLayer, load_hand
+
+
+def _step(layer: HandLayer, rot: torch.Tensor, pose: torch.Tensor, betas: torch.Tensor) -> None:
+    rot, pose = rot.detach().requires_grad_(), pose.detach().requires_grad_()
+    out = layer(rot, pose, betas)
+    (out.vertices.square().sum() + out.joints21.square().sum()).backward()
+
+
+def _best_ms(fn, repeats: int) -> float:
+    fn()  # warm-up
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return 1000 * min(times)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--model", default="", help="MANO_RIGHT.pkl; the open hand asset when empty")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    layer = HandLayer(load_hand(args.model or None))
+    print(f"hand: {layer.asset_name}, torch {torch.__version__}, threads {torch.get_num_threads()}")
+    print(f"{'batch':>6} {'batched ms/sample':>18} {'loop ms/sample':>15} {'speed-up':>9}")
+    for batch in (1, 64, 1024):
+        g = torch.Generator().manual_seed(batch)
+        rot, pose, betas = (torch.randn(batch, n, generator=g) * s for n, s in ((3, 1.0), (45, 0.3), (10, 1.0)))
+        batched = _best_ms(lambda: _step(layer, rot, pose, betas), args.repeats) / batch
+        samples = range(min(batch, 64))
+        loop = _best_ms(lambda: [_step(layer, rot[i:i + 1], pose[i:i + 1], betas[i:i + 1]) for i in samples],
+                        max(1, args.repeats // 2)) / len(samples)
+        print(f"{batch:>6} {batched:>18.3f} {loop:>15.3f} {loop / batched:>8.1f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,80 @@
+import os
+import pickle
+
+import numpy as np
+import pytest
+import torch
+
+from pipeline.hand import HandLayer, load_hand
+from pipeline.hand.asset import HandAssetError
+from pipeline.safe_pickle import UnsafePickleError
+from tests.pipeline.hand.mano_like_pickle import mano_like_dict, write_mano_like_pickle
+
+
+@pytest.fixture
+def mano_pkl(tmp_path, open_hand):
+    return write_mano_like_pickle(mano_like_dict(open_hand), tmp_path / "MANO_RIGHT.pkl")
+
+
+@pytest.mark.parametrize("protocol", [0, 2])
+def test_official_structure_loads_without_chumpy_or_scipy_classes(tmp_path, open_hand, protocol):
+    path = write_mano_like_pickle(mano_like_dict(open_hand), tmp_path / "MANO_RIGHT.pkl", protocol)
+    raw = path.read_bytes()
+    assert b"chumpy.ch" in raw and b"csc_matrix" in raw
+    assert (b"copy_reg" in raw) == (protocol == 0)
+    asset = load_hand(path)
+    for key, value in open_hand.arrays().items():
+        np.testing.assert_allclose(getattr(asset, key), value, err_msg=key)
+    assert asset.name == "mano:MANO_RIGHT.pkl"
+
+
+def test_same_layer_code_poses_both(mano_pkl, open_hand):
+    torch.manual_seed(0)
+    rot, pose, betas = torch.randn(3, 3) * 0.5, torch.randn(3, 45) * 0.3, torch.randn(3, 10)
+    a = HandLayer(open_hand)(rot, pose, betas)
+    b = HandLayer(load_hand(mano_pkl))(rot, pose, betas)
+    torch.testing.assert_close(a.vertices, b.vertices)
+    torch.testing.assert_close(a.joints21, b.joints21)
+
+
+def test_foreign_class_is_refused(tmp_path, open_hand):
+    data = mano_like_dict(open_hand)
+    data["trap"] = _Exploit()
+    path = write_mano_like_pickle(data, tmp_path / "evil.pkl")
+    with pytest.raises(UnsafePickleError, match="posix.system|os.system"):
+        load_hand(path)
+
+
+class _Exploit:
+    def __reduce__(self):
+        return (os.system, ("echo pwned",))
+
+
+def test_missing_array_is_named(tmp_path, open_hand):
+    data = mano_like_dict(open_hand)
+    del data["weights"]
+    with pytest.raises(HandAssetError, match="weights"):
+        load_hand(write_mano_like_pickle(data, tmp_path / "partial.pkl"))
+
+
+def test_wrong_shape_is_named(tmp_path, open_hand):
+    data = mano_like_dict(open_hand)
+    data["v_template"] = data["v_template"][:700]
+    with pytest.raises(HandAssetError, match="v_template"):
+        load_hand(write_mano_like_pickle(data, tmp_path / "short.pkl"))
+
+
+def test_npz_cache_is_written_beside_the_file_and_reused(mano_pkl):
+    first = load_hand(mano_pkl, cache=True)
+    cached = list(mano_pkl.parent.glob("MANO_RIGHT.*.grasplat.npz"))
+    assert len(cached) == 1
+    with np.load(cached[0], allow_pickle=False) as data:
+        assert "v_template" in data
+    assert load_hand(mano_pkl, cache=True).checksum() == first.checksum()
+
+
+def test_plain_pickle_of_a_non_dict_is_rejected(tmp_path):
+    path = tmp_path / "list.pkl"
+    path.write_bytes(pickle.dumps([1, 2, 3], protocol=2))
+    with pytest.raises(HandAssetError, match="dict"):
+        load_hand(path)
