@@ -1,0 +1,1 @@
+"""Procedural textured objects for the embedded default dataset."""

@@ -1,0 +1,43 @@
+"""Writing textured meshes as OBJ + MTL + PNG."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from pipeline import atomic
+from pipeline.objects.surfaces import UVMesh
+
+
+def obj_text(mesh: UVMesh, name: str) -> str:
+    """Wavefront OBJ with one material and a UV per vertex (indices shared between v and vt)."""
+    lines = [f"# grasplat generated object {name}", f"mtllib {name}.mtl", f"o {name}"]
+    lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in mesh.vertices]
+    lines += [f"vt {u:.6f} {v:.6f}" for u, v in mesh.uv]
+    lines.append("usemtl material_0")
+    lines += [f"f {a}/{a} {b}/{b} {c}/{c}" for a, b, c in mesh.faces + 1]
+    return "\n".join(lines) + "\n"
+
+
+def mtl_text(texture_name: str) -> str:
+    """A white diffuse material so the texture is shown unmodulated."""
+    return ("newmtl material_0\nKa 1.000000 1.000000 1.000000\nKd 1.000000 1.000000 1.000000\n"
+            f"Ks 0.000000 0.000000 0.000000\nd 1.000000\nillum 1\nmap_Kd {texture_name}\n")
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """Deterministic PNG encoding of an RGB uint8 image [H, W, 3]."""
+    buf = io.BytesIO()
+    Image.fromarray(image).save(buf, format="PNG", optimize=False, compress_level=6)
+    return buf.getvalue()
+
+
+def write_textured_obj(folder: Path, name: str, mesh: UVMesh, image: np.ndarray) -> Path:
+    """Write <name>.obj, <name>.mtl and <name>.png into folder; returns the OBJ path."""
+    atomic.write_bytes(folder / f"{name}.png", png_bytes(image))
+    atomic.write_text(folder / f"{name}.mtl", mtl_text(f"{name}.png"))
+    atomic.write_text(folder / f"{name}.obj", obj_text(mesh, name))
+    return folder / f"{name}.obj"
