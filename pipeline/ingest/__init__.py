@@ -1,0 +1,1 @@
+"""Reading GraspXL- and YCB-layout inputs into the project's Parquet tables."""
