@@ -1,0 +1,30 @@
+# grasplat pipeline. `dvc repro` runs it all; `python -m stages.<name>` runs one stage.
+stages:
+  synthesize:
+    cmd: python -m stages.synthesize
+    deps:
+      - stages/synthesize.py
+      - stages/_cli.py
+      - pipeline/objects
+      - pipeline/atomic.py
+      - pipeline/params.py
+    params:
+      - synthesize
+    outs:
+      - ${synthesize.out_dir}
+  ingest:
+    cmd: python -m stages.ingest
+    deps:
+      - stages/ingest.py
+      - stages/_cli.py
+      - pipeline/ingest
+      - pipeline/hand
+      - pipeline/tables.py
+      - pipeline/safe_pickle.py
+      - pipeline/atomic.py
+      - pipeline/params.py
+      - ${synthesize.out_dir}
+    params:
+      - ingest
+    outs:
+      - ${ingest.out_dir}

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# One-command set-up for grasplat.
+#   bash setup.sh repro   install everything, then run the whole pipeline (dvc repro)
+#   bash setup.sh test    install everything, then run the full test suite
+#   bash setup.sh         install only
+# As root with apt-get, missing system libraries (OSMesa, EGL, GL) are installed first.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")"
+
+TORCH_SPEC="${GRASPLAT_TORCH:-torch==2.13.0}"   # CPU build; set GRASPLAT_TORCH for another build
+SYSTEM_PACKAGES=(libosmesa6 libegl1 libgl1 libxrender1 libusb-1.0-0)
+
+install_system_packages() {
+  command -v apt-get >/dev/null 2>&1 || return 0
+  [ "$(id -u)" = 0 ] || { echo "setup: not root, skipping system packages (${SYSTEM_PACKAGES[*]})"; return 0; }
+  local missing=()
+  for pkg in "${SYSTEM_PACKAGES[@]}"; do
+    dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  echo "setup: installing system packages: ${missing[*]}"
+  apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+pick_python() {
+  for candidate in "${PYTHON:-}" python3.11 python3; do
+    [ -n "$candidate" ] && command -v "$candidate" >/dev/null 2>&1 && { echo "$candidate"; return; }
+  done
+  echo "setup: no python3.11 or python3 on PATH" >&2; exit 1
+}
+
+make_venv() {
+  local py; py="$(pick_python)"
+  if [ ! -x .venv/bin/python ]; then
+    if ! "$py" -m venv .venv 2>/dev/null; then
+      [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null && apt-get install -y -qq python3-venv >/dev/null
+      rm -rf .venv && "$py" -m venv .venv
+    fi
+  fi
+  local stamp; stamp="$(cat requirements.txt constraints.txt | sha256sum | cut -c1-16) $TORCH_SPEC"
+  if [ "$(cat .venv/.grasplat-installed 2>/dev/null)" != "$stamp" ]; then
+    echo "setup: installing Python packages into .venv (torch first, so nothing pulls a CUDA build)"
+    .venv/bin/python -m pip install -q --upgrade pip
+    .venv/bin/python -m pip install -q "$TORCH_SPEC"
+    .venv/bin/python -m pip install -q -r requirements.txt -c constraints.txt
+    echo "$stamp" > .venv/.grasplat-installed
+  fi
+}
+
+install_system_packages
+make_venv
+export PATH="$PWD/.venv/bin:$PATH" VIRTUAL_ENV="$PWD/.venv"
+export DVC_NO_ANALYTICS=1
+
+case "${1:-}" in
+  repro) dvc repro ;;
+  test) python -m pytest ;;
+  "") echo "setup: done; activate with 'source .venv/bin/activate'" ;;
+  *) echo "usage: bash setup.sh [repro|test]" >&2; exit 2 ;;
+esac

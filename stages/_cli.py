@@ -1,0 +1,21 @@
+"""Shared command-line handling for the stage modules."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+
+from pipeline.params import ParamsError, load_section
+
+
+def stage_params(name: str, doc: str, argv: list[str] | None) -> dict:
+    """Parse `key=value` overrides for stage name and return its params section."""
+    parser = argparse.ArgumentParser(prog=f"python -m stages.{name}", description=doc,
+                                     epilog=f"Overrides use params.yaml's dotted keys, e.g. {name}.<key>=<value>.")
+    parser.add_argument("overrides", nargs="*", metavar="key=value")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return load_section(name, args.overrides)
+    except ParamsError as exc:
+        parser.exit(2, f"error: {exc}\n")

@@ -1,0 +1,58 @@
+"""The whole `dvc repro`, at tiny sizes, in a temporary copy of the project."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from tests.conftest import ROOT
+
+TINY = {"synthesize": {"num_objects": 4, "texture_size": 32}}
+
+
+def _copy_project(dest: Path) -> None:
+    listed = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"], cwd=ROOT,
+                            capture_output=True, check=True).stdout.decode().split("\0")
+    for rel in filter(None, listed):
+        src = ROOT / rel
+        if src.is_file() and not rel.startswith(("data/", ".dvc/tmp", ".dvc/cache")):
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+
+
+def _env() -> dict:
+    bindir = str(Path(sys.executable).parent)
+    return {**os.environ, "PATH": f"{bindir}{os.pathsep}{os.environ['PATH']}", "DVC_NO_ANALYTICS": "1",
+            "GIT_AUTHOR_NAME": "t", "GIT_AUTHOR_EMAIL": "t@t", "GIT_COMMITTER_NAME": "t",
+            "GIT_COMMITTER_EMAIL": "t@t"}
+
+
+def _run(args, cwd) -> str:
+    out = subprocess.run(args, cwd=cwd, env=_env(), capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, f"{args}: {out.stdout}\n{out.stderr}"
+    return out.stdout + out.stderr
+
+
+@pytest.mark.slow
+def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
+    _copy_project(tmp_path)
+    params = yaml.safe_load((tmp_path / "params.yaml").read_text())
+    for section, values in TINY.items():
+        params[section].update(values)
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    (tmp_path / "dvc.lock").unlink(missing_ok=True)
+    for args in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "tiny"]):
+        _run(args, tmp_path)
+    dvc = [sys.executable, "-m", "dvc"]
+    first = _run(dvc + ["repro"], tmp_path)
+    assert "Running stage 'synthesize'" in first and "Running stage 'ingest'" in first
+    objects = pq.read_table(tmp_path / "data/tables/objects.parquet")
+    assert objects.num_rows == 4 and set(objects.column("source").to_pylist()) == {"embedded"}
+    assert pq.read_table(tmp_path / "data/tables/rejects.parquet").num_rows == 0
+    second = _run(dvc + ["repro"], tmp_path)
+    assert "Running stage" not in second and "up to date" in second
