@@ -81,37 +81,47 @@ def _as_mesh(path: Path) -> trimesh.Trimesh:
     return loaded
 
 
-def load_mesh(path: Path, object_id: str) -> MeshInfo:
-    """Load and check one mesh file; raises MeshError naming the problem."""
-    path = Path(path)
-    textures = _mtl_textures(path) if path.suffix.lower() == ".obj" else []
-    colors = [texture_mean(t) for t in textures]
-    mesh = _as_mesh(path)
-    vertices, faces = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)
+def _check_geometry(vertices: np.ndarray, faces: np.ndarray) -> None:
     if len(faces) == 0 or len(vertices) < 3:
         raise MeshError("mesh has no faces (empty file, or nothing in it could be read)")
     if not np.isfinite(vertices).all():
         raise MeshError("mesh has NaN or infinite vertex coordinates")
     if np.ptp(vertices, axis=0).min() <= 0:
         raise MeshError("mesh is degenerate (zero extent along an axis)")
+
+
+def _appearance(mesh: trimesh.Trimesh, textures: list[Path], texture_colors: list[np.ndarray],
+                object_id: str) -> tuple[bool, np.ndarray]:
+    """(textured, base colour [3]) from an MTL texture, an embedded texture, vertex colours or the fallback."""
     uv = getattr(mesh.visual, "uv", None)
-    has_uv = uv is not None and len(uv) == len(vertices)
-    if textures and not has_uv:
-        raise MeshError(f"texture {textures[0].name} is given but the mesh has no UV coordinates")
-    image = getattr(getattr(mesh.visual, "material", None), "image", None)
+    has_uv = uv is not None and len(uv) == len(mesh.vertices)
     if textures:
-        color = colors[0]
-    elif has_uv and image is not None:
-        color = np.asarray(image.convert("RGB").resize((64, 64)), np.float64).reshape(-1, 3).mean(0) / 255
-    elif mesh.visual.kind == "vertex":
-        color = np.asarray(mesh.visual.vertex_colors, np.float64)[:, :3].mean(axis=0) / 255
-    else:
-        color = fallback_color(object_id)
+        if not has_uv:
+            raise MeshError(f"texture {textures[0].name} is given but the mesh has no UV coordinates")
+        return True, texture_colors[0]
+    material = getattr(mesh.visual, "material", None)
+    image = getattr(material, "image", None) or getattr(material, "baseColorTexture", None)  # simple or PBR
+    if has_uv and image is not None:
+        return True, np.asarray(image.convert("RGB").resize((64, 64)), np.float64).reshape(-1, 3).mean(0) / 255
+    if mesh.visual.kind == "vertex":
+        return False, np.asarray(mesh.visual.vertex_colors, np.float64)[:, :3].mean(axis=0) / 255
+    return False, fallback_color(object_id)
+
+
+def load_mesh(path: Path, object_id: str) -> MeshInfo:
+    """Load and check one mesh file; raises MeshError naming the problem."""
+    path = Path(path)
+    textures = _mtl_textures(path) if path.suffix.lower() == ".obj" else []
+    colors = [texture_mean(t) for t in textures]  # undecodable images are named before trimesh drops them
+    mesh = _as_mesh(path)
+    vertices, faces = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)
+    _check_geometry(vertices, faces)
+    textured, color = _appearance(mesh, textures, colors, object_id)
     merged = trimesh.Trimesh(vertices, faces, process=False)
     merged.merge_vertices(merge_tex=True, merge_norm=True)
     return MeshInfo(vertices=vertices, faces=faces, texture_path=textures[0] if textures else None,
-                    textured=bool(has_uv and (textures or image is not None)), base_color=color,
-                    watertight=bool(merged.is_watertight), sha256=hashlib.sha256(path.read_bytes()).hexdigest())
+                    textured=textured, base_color=color, watertight=bool(merged.is_watertight),
+                    sha256=hashlib.sha256(path.read_bytes()).hexdigest())
 
 
 def detect_scale(extents: list[float], units: str) -> float:
