@@ -28,7 +28,8 @@ NUM_VERTS = 778
 TIP_VERTICES = (745, 317, 444, 556, 673)  # thumb, index, middle, ring, pinky: MANO's (manopth) tip indices
 RING = 10  # vertices around a finger
 WRIST_RING = 16  # vertices around the wrist opening
-SPACING = 0.0082  # target ring spacing along fingers, metres
+SPACING = 0.0092  # target ring spacing along fingers, metres
+CAP_RINGS = (0.7, 0.25)  # rings of the fingertip cap, in tip radii before the fingertip
 SHAPE_SEED = 0
 POSE_SEED = 7
 
@@ -218,14 +219,14 @@ def _interior_points(holes: tuple, count: int) -> np.ndarray:
 
 
 def _digit_ring_params(path: np.ndarray, tip_radius: float) -> list:
-    """(segment, fraction) of every ring along a digit, base ring first, tip cap ring last."""
+    """(segment, fraction) of every ring along a digit, base ring first; segment 3 holds the tip cap rings."""
     lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
-    lengths[2] -= 0.2 * tip_radius
+    lengths[2] -= CAP_RINGS[0] * tip_radius
     params = []
     for k in range(3):
         n = max(2, int(round(lengths[k] / SPACING)))
         params += [(k, j / n) for j in range(n)]
-    return params + [(2, 1.0)]
+    return params + [(3, c) for c in CAP_RINGS]
 
 
 def _sphere_faces(sphere: np.ndarray, labels: np.ndarray) -> np.ndarray:
@@ -297,15 +298,16 @@ def _ring_frame(hole: tuple, semi: np.ndarray, axis: np.ndarray) -> tuple[np.nda
 
 
 def _digit_station(path: np.ndarray, radii: tuple, k: int, t: float) -> tuple[np.ndarray, np.ndarray, float]:
-    """Centre [3], axis [3] and radius of the ring at fraction t of segment k of a digit."""
+    """Centre [3], axis [3] and radius of the ring at fraction t of segment k (3: cap ring t tip radii back)."""
     ends = _radii_along(path, *radii)
     direction = _unit(np.diff(path, axis=0))
-    stop = path[3] - 0.2 * ends[3] * direction[2] if k == 2 else path[k + 1]
+    if k == 3:
+        return path[3] - t * ends[3] * direction[2], direction[2], ends[3] * np.sqrt(1 - (1 - t) ** 2)
+    stop = path[3] - CAP_RINGS[0] * ends[3] * direction[2] if k == 2 else path[k + 1]
     center = path[k] + t * (stop - path[k])
     axis = _unit(direction[k] + direction[k - 1]) if (k > 0 and t == 0) else direction[k]
     arc = np.linalg.norm(center - path[0]) / np.linalg.norm(path[3] - path[0])
-    radius = ends[0] + (ends[3] - ends[0]) * arc
-    return center, axis, (0.6 * ends[3] if (k == 2 and t == 1.0) else radius)
+    return center, axis, ends[0] + (ends[3] - ends[0]) * arc
 
 
 def _circle(center: np.ndarray, u1: np.ndarray, u2: np.ndarray, radius, n: int) -> np.ndarray:
@@ -313,9 +315,9 @@ def _circle(center: np.ndarray, u1: np.ndarray, u2: np.ndarray, radius, n: int) 
     return center + radius * (np.cos(phi)[:, None] * u1 + np.sin(phi)[:, None] * u2)
 
 
-def _seed_positions(d: HandDims, sk: Skeleton, topo: Topology) -> np.ndarray:
-    """Initial vertex positions [778, 3] before shrink-wrapping."""
-    v = np.zeros((NUM_VERTS, 3))
+def _seed_positions(d: HandDims, sk: Skeleton, topo: Topology) -> tuple[np.ndarray, np.ndarray]:
+    """Initial vertex positions [778, 3] before shrink-wrapping, and each digit vertex's ring axis [778, 3]."""
+    v, axes = np.zeros((NUM_VERTS, 3)), np.zeros((NUM_VERTS, 3))
     center, semi = _palm_ellipsoid(d, sk)
     v[:len(topo.sphere)] = center + topo.sphere * semi
     x = np.array([1.0, 0.0, 0.0])
@@ -324,11 +326,13 @@ def _seed_positions(d: HandDims, sk: Skeleton, topo: Topology) -> np.ndarray:
     for ring, dx in ((topo.hole_rings[0], -0.008), (topo.wrist_boundary, 0.008)):
         v[ring] = sk.wrist + dx * x + _circle(np.zeros(3), u1, u2, 1.0, WRIST_RING) * scale
     for i, rings in enumerate(topo.digit_rings):
-        for ring, k, t in rings:
-            c, axis, radius = _digit_station(sk.paths[i], sk.radii[i], k, t)
-            v[ring] = _circle(c, *_ring_frame(topo.holes[i + 1], semi, axis), radius, RING)
+        for ring, k, t in rings[1:]:
+            c, axes[ring], radius = _digit_station(sk.paths[i], sk.radii[i], k, t)
+            v[ring] = _circle(c, *_ring_frame(topo.holes[i + 1], semi, axes[ring[0]]), radius, RING)
+        c, axis, radius = _digit_station(sk.paths[i], sk.radii[i], *rings[0][1:])
+        v[rings[0][0]] = _circle(c, *_ring_frame(topo.holes[i + 1], semi, axis), radius, RING)
         v[topo.poles[i]] = sk.paths[i][3]
-    return v
+    return v, axes
 
 
 def _neighbour_mean_matrix(faces: np.ndarray, n: int) -> np.ndarray:
@@ -349,17 +353,23 @@ def _project(v: np.ndarray, field, steps: int = 2) -> tuple[np.ndarray, np.ndarr
 
 
 def geometry(d: HandDims, start: np.ndarray | None = None, iterations: int = 40) -> np.ndarray:
-    """Template vertices [778, 3] of the open hand with dimensions d, shrink-wrapped from start or the seeds."""
+    """Template vertices [778, 3] of the open hand with dimensions d, shrink-wrapped from start or the seeds.
+
+    Each step projects onto the smooth hand and relaxes vertices along the surface; digit rings relax
+    only around their axis, so they keep their stations (and round fingertips) along the digit.
+    """
     topo = topology()
     sk = skeleton(d)
     field = hand_sdf(d, sk)
     mean = _neighbour_mean_matrix(topo.faces, NUM_VERTS)
     free = np.ones((NUM_VERTS, 1))
-    free[topo.wrist_boundary] = 0.0
-    v = _seed_positions(d, sk, topo) if start is None else start
+    free[np.concatenate([topo.wrist_boundary, topo.poles])] = 0.0
+    seeds, axes = _seed_positions(d, sk, topo)
+    v = seeds if start is None else start
     for _ in range(iterations):
         v, n = _project(v, field)
         lap = mean @ v - v
+        lap -= (lap * axes).sum(axis=1, keepdims=True) * axes
         lap -= (lap * n).sum(axis=1, keepdims=True) * n
         v = v + 0.5 * free * lap
     return _project(v, field, steps=3)[0]
@@ -435,7 +445,7 @@ def _tip_permutation(topo: Topology) -> np.ndarray:
 
 def _rewrap(d: HandDims, offset: np.ndarray) -> np.ndarray:
     """Geometry for d, started from its seeds moved by the base hand's seed-to-surface offset [778, 3]."""
-    return geometry(d, _seed_positions(d, skeleton(d), topology()) + offset, iterations=10)
+    return geometry(d, _seed_positions(d, skeleton(d), topology())[0] + offset, iterations=10)
 
 
 def _cache_path() -> Path:
@@ -466,7 +476,7 @@ def generate_open_asset() -> HandAsset:
     topo = topology()
     base = HandDims()
     v = geometry(base)
-    offset = v - _seed_positions(base, skeleton(base), topo)
+    offset = v - _seed_positions(base, skeleton(base), topo)[0]
     dirs = [(_rewrap(f(base, sd), offset) - _rewrap(f(base, -sd), offset)) / 2 for _, sd, f in SHAPE_DIRECTIONS]
     weights, reg = skinning_weights(topo), joint_regressor(topo)
     order = _tip_permutation(topo)
