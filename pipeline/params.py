@@ -12,7 +12,7 @@ import yaml
 ENV_FALLBACKS = {  # params that fall back to an environment variable when left empty
     "ingest.graspxl_root": "GRASPLAT_GRASPXL_ROOT",
     "ingest.ycb_root": "GRASPLAT_YCB_ROOT",
-    "ingest.hand_model": "GRASPLAT_MANO_MODEL",
+    "hand.model": "GRASPLAT_MANO_MODEL",
 }
 
 
@@ -44,15 +44,21 @@ def apply_overrides(params: dict, overrides: list[str]) -> dict:
     return out
 
 
-def load_section(section: str, overrides: list[str], path: Path = Path("params.yaml")) -> dict:
-    """The named params section after overrides, with empty env-backed paths filled from the environment."""
-    params = yaml.safe_load(Path(path).read_text()) or {}
-    params = apply_overrides(params, overrides)
-    if section not in params:
-        raise ParamsError(f"{path} has no '{section}' section")
-    values = dict(params[section])
+def load_sections(sections: tuple[str, ...], overrides: list[str], path: Path = Path("params.yaml")) -> dict:
+    """The named params sections after overrides, with empty env-backed paths filled from the environment."""
+    params = apply_overrides(yaml.safe_load(Path(path).read_text()) or {}, overrides)
+    out = {}
+    for section in sections:
+        if section not in params:
+            raise ParamsError(f"{path} has no '{section}' section")
+        out[section] = dict(params[section])
     for dotted, env in ENV_FALLBACKS.items():
         sec, key = dotted.split(".")
-        if sec == section and not values.get(key):
-            values[key] = os.environ.get(env, "")
-    return values
+        if sec in out and not out[sec].get(key):
+            out[sec][key] = os.environ.get(env, "")
+    return out
+
+
+def load_section(section: str, overrides: list[str], path: Path = Path("params.yaml")) -> dict:
+    """One params section after overrides (see load_sections)."""
+    return load_sections((section,), overrides, path)[section]

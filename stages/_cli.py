@@ -5,17 +5,17 @@ from __future__ import annotations
 import argparse
 import logging
 
-from pipeline.params import ParamsError, load_section
+from pipeline.params import ParamsError, load_sections
 
 
-def stage_params(name: str, doc: str, argv: list[str] | None) -> dict:
-    """Parse `key=value` overrides for stage name and return its params section."""
+def stage_params(name: str, doc: str, argv: list[str] | None, shared: tuple[str, ...] = ()) -> dict:
+    """Parse `key=value` overrides for stage name; returns its params section (and shared ones) by name."""
     parser = argparse.ArgumentParser(prog=f"python -m stages.{name}", description=doc,
                                      epilog=f"Overrides use params.yaml's dotted keys, e.g. {name}.<key>=<value>.")
     parser.add_argument("overrides", nargs="*", metavar="key=value")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     try:
-        return load_section(name, args.overrides)
+        return load_sections((name, *shared), args.overrides)
     except ParamsError as exc:
         parser.exit(2, f"error: {exc}\n")

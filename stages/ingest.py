@@ -15,9 +15,10 @@ log = logging.getLogger("grasplat.ingest")
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = stage_params("ingest", __doc__, argv)
+    params = stage_params("ingest", __doc__, argv, shared=("hand",))
+    p, hand_p = params["ingest"], params["hand"]
     try:
-        hand = load_hand(p["hand_model"] or None, cache=bool(p["cache_hand_npz"]))
+        hand = load_hand(hand_p["model"] or None, cache=bool(hand_p["cache_npz"]))
         result = ingest(Path(p["graspxl_root"]) if p["graspxl_root"] else None, p["graspxl_convention"],
                         Path(p["ycb_root"]) if p["ycb_root"] else None, p["ycb_units"], hand,
                         float(p["lift_threshold_m"]), float(p["test_fraction"]), Path.cwd())

@@ -19,14 +19,3 @@ def axis_angle_to_matrix(rotvec: Tensor) -> Tensor:  # [..., 3] -> [..., 3, 3]
     skew = torch.stack([zero, -z, y, z, zero, -x, -y, x, zero], -1).reshape(*rotvec.shape[:-1], 3, 3)
     eye = torch.eye(3, dtype=rotvec.dtype, device=rotvec.device).expand_as(skew)
     return eye + sinc[..., None] * skew + cosc[..., None] * (skew @ skew)
-
-
-def matrix_to_axis_angle(mat: Tensor) -> Tensor:  # [..., 3, 3] -> [..., 3]
-    """Inverse of axis_angle_to_matrix for rotations with angle in [0, pi)."""
-    skew = torch.stack([mat[..., 2, 1] - mat[..., 1, 2], mat[..., 0, 2] - mat[..., 2, 0],
-                        mat[..., 1, 0] - mat[..., 0, 1]], -1)
-    sin_angle = 0.5 * skew.norm(dim=-1, keepdim=True)
-    cos_angle = 0.5 * (mat.diagonal(dim1=-2, dim2=-1).sum(-1, keepdim=True) - 1)
-    angle = torch.atan2(sin_angle, cos_angle)
-    scale = torch.where(sin_angle > 1e-8, angle / (2 * sin_angle.clamp_min(1e-12)), 0.5 + angle * angle / 12)
-    return skew * scale

@@ -4,7 +4,7 @@ import torch
 
 from pipeline.hand import HandLayer
 from pipeline.hand.layer import OPENPOSE_ORDER
-from pipeline.hand.rotations import axis_angle_to_matrix, matrix_to_axis_angle
+from pipeline.hand.rotations import axis_angle_to_matrix
 
 
 @pytest.fixture(scope="module")
@@ -95,13 +95,15 @@ def test_openpose_order(open_hand):
     assert OPENPOSE_ORDER[4] == 16 and OPENPOSE_ORDER[8] == 17  # thumb tip, then index tip
 
 
-def test_axis_angle_round_trip():
+def test_rodrigues_matches_scipy():
+    from scipy.spatial.transform import Rotation
+
     g = torch.Generator().manual_seed(1)
-    v = torch.randn(100, 3, generator=g, dtype=torch.float64)
-    v = v / v.norm(dim=1, keepdim=True) * torch.rand(100, 1, generator=g, dtype=torch.float64) * 3.0
-    torch.testing.assert_close(matrix_to_axis_angle(axis_angle_to_matrix(v)), v)
-    torch.testing.assert_close(matrix_to_axis_angle(torch.eye(3, dtype=torch.float64)), torch.zeros(3,
-                               dtype=torch.float64))
+    v = torch.randn(100, 3, generator=g, dtype=torch.float64) * 1.5
+    expected = torch.as_tensor(Rotation.from_rotvec(v.numpy()).as_matrix())
+    torch.testing.assert_close(axis_angle_to_matrix(v), expected)
+    torch.testing.assert_close(axis_angle_to_matrix(torch.zeros(1, 3, dtype=torch.float64)),
+                               torch.eye(3, dtype=torch.float64)[None])
 
 
 def test_bad_options_are_refused(open_hand):
