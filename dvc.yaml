@@ -6,12 +6,20 @@ stages:
       - stages/synthesize.py
       - stages/_cli.py
       - pipeline/objects
+      - pipeline/grasp
+      - pipeline/hand
+      - pipeline/ingest
+      - pipeline/camera.py
+      - pipeline/preview.py
+      - pipeline/tables.py
       - pipeline/atomic.py
       - pipeline/params.py
     params:
+      - hand
       - synthesize
     outs:
       - ${synthesize.out_dir}
+      - ${synthesize.report_dir}
   ingest:
     cmd: python -m stages.ingest
     deps:
@@ -19,12 +27,14 @@ stages:
       - stages/_cli.py
       - pipeline/ingest
       - pipeline/hand
+      - pipeline/camera.py
       - pipeline/tables.py
       - pipeline/safe_pickle.py
       - pipeline/atomic.py
       - pipeline/params.py
       - ${synthesize.out_dir}
     params:
+      - hand
       - ingest
     outs:
       - ${ingest.out_dir}

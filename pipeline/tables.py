@@ -89,7 +89,31 @@ GRASPS = _schema("grasps", "One row per sequence: the hand at the grasp frame, i
     _f("world_hand_trans", vec(3), "hand_trans in the world frame at the grasp frame", "m"),
     _f("world_object_rot", vec(3), "object orientation in the world at the grasp frame", "rad"),
     _f("world_object_trans", vec(3), "object position in the world at the grasp frame", "m"),
+    _f("input_camera", vec(16), "canonical input camera (pipeline.camera.sequence_input_camera): camera-to-world "
+       "row-major, OpenCV axes, world frame, looking at the object's start position so that the hand enters the "
+       "image from the bottom right", "m"),
 ], ["object_id", "dataset", "attempt"])
+
+GRASP_TRIES = _schema("grasp_tries", "One row per optimised grasp of the synthesiser, passing or not.", [
+    _f("object_id", pa.string(), "object grasped"),
+    _f("attempt", pa.int32(), "attempt slot, 1-based (five per object by default)"),
+    _f("try_index", pa.int32(), "0 for a slot's first try; retries come from other approach directions"),
+    _f("candidate", pa.int32(), "index of the approach direction (pipeline.grasp.init.approach_direction)"),
+    _f("approach", vec(3), "unit direction from the object towards the incoming hand, object frame"),
+    _f("passed", pa.bool_(), "meets every geometric criterion (see pipeline.grasp.quality)"),
+    _f("reason", pa.string(), "'ok' or the failed criteria"),
+    _f("contacts", pa.string(), "digits within 3 mm of the surface, thumb to pinky (T I M R P, '.' if not)"),
+    _f("num_contacts", pa.int32(), "number of digits in contact"),
+    _f("max_penetration", pa.float32(), "deepest hand vertex inside the object", "m"),
+    _f("pad_distance", vec(5), "signed distance of each digit's pad to the surface, thumb to pinky", "m"),
+    _f("opposition", pa.float32(), "best -cos between the thumb's contact normal and another digit's"),
+    _f("hand_rot", vec(3), "MANO global orientation in the object frame, axis-angle", "rad"),
+    _f("hand_pose", vec(45), "absolute MANO joint rotations (flat hand mean), axis-angle", "rad"),
+    _f("hand_trans", vec(3), "MANO translation in the object frame", "m"),
+    _f("sequence_file", pa.string(), "the written mano_<k>.npy for a passing final try, else empty"),
+    _f("input_camera", vec(16), "canonical input camera, camera-to-world row-major, OpenCV axes, world frame "
+       "of the sequence; the hand enters from the bottom right", "m"),
+], ["object_id", "attempt", "try_index"])
 
 REJECTS = _schema("rejects", "Inputs that were not ingested, with the reason; everything else was.", [
     _f("stage", pa.string(), "stage that rejected the item"),
@@ -104,6 +128,16 @@ def fixed_list(values: np.ndarray) -> pa.FixedSizeListArray:
     """Fixed-size float32 list array from a [N, n] array."""
     values = np.ascontiguousarray(values, dtype=np.float32)
     return pa.FixedSizeListArray.from_arrays(pa.array(values.reshape(-1)), values.shape[1])
+
+
+def rows_to_columns(schema: pa.Schema, rows: list[dict]) -> dict:
+    """Column lists from row dicts; fixed-size list columns become [N, n] float32 arrays."""
+    cols = {}
+    for f in schema:
+        values = [r[f.name] for r in rows]
+        is_vec = pa.types.is_fixed_size_list(f.type)
+        cols[f.name] = np.array(values, np.float32).reshape(len(rows), f.type.list_size) if is_vec else values
+    return cols
 
 
 def build_table(schema: pa.Schema, columns: dict[str, Any]) -> pa.Table:

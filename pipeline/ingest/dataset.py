@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,7 +12,7 @@ import numpy as np
 import pyarrow as pa
 from tqdm import tqdm
 
-from pipeline import tables
+from pipeline import camera, tables
 from pipeline.hand.asset import HandAsset
 from pipeline.ingest import graspxl, grasps, meshes, ycb
 from pipeline.objects.catalog import MARKER as EMBEDDED_MARKER
@@ -44,6 +45,17 @@ class IngestResult:
     sequences: pa.Table
     grasps: pa.Table
     rejects: pa.Table
+
+
+def _check_synthesis_hand(root: Path | None, hand: HandAsset) -> None:
+    """Warn when sequences grasplat synthesised with one hand model are read with another."""
+    marker = Path(root) / EMBEDDED_MARKER if root else None
+    if marker is None or not marker.is_file():
+        return
+    made_with = json.loads(marker.read_text()).get("hand_model_sha256")
+    if made_with and made_with != hand.checksum():
+        log.warning("sequences in %s were synthesised with another hand model than %s: their poses and "
+                    "translations only fit the hand they were made with", root, hand.name)
 
 
 def split_for(object_id: str, test_fraction: float) -> str:
@@ -136,7 +148,7 @@ class _SequenceColumns:
 
 
 def _grasp_row(seq_id: str, entry: graspxl.SequenceEntry, seq: graspxl.Sequence, frame: int, split: str,
-               rest_wrist: np.ndarray) -> dict:
+               rest_wrist: np.ndarray, radius: float) -> dict:
     rot, trans = grasps.hand_in_object_frame(seq.hand_rot[frame], seq.hand_trans[frame], seq.object_rot[frame],
                                              seq.object_trans[frame], rest_wrist)
     return {"sequence_id": seq_id, "object_id": entry.object_id, "split": split, "dataset": entry.dataset,
@@ -145,12 +157,14 @@ def _grasp_row(seq_id: str, entry: graspxl.SequenceEntry, seq: graspxl.Sequence,
             "hand_rot": rot, "hand_pose": seq.hand_pose[frame], "hand_trans": trans, "betas": np.zeros(10),
             "wrist": trans + rest_wrist, "world_hand_rot": seq.hand_rot[frame],
             "world_hand_trans": seq.hand_trans[frame], "world_object_rot": seq.object_rot[frame],
-            "world_object_trans": seq.object_trans[frame]}
+            "world_object_trans": seq.object_trans[frame],
+            "input_camera": camera.sequence_input_camera(seq.object_trans[0], seq.hand_trans[0], rest_wrist,
+                                                         radius).reshape(16)}
 
 
-def read_sequences(root: Path, splits: dict[str, str], convention: str, hand: HandAsset, lift_threshold: float,
-                   base: Path, rejects: Rejects) -> _SequenceColumns:
-    """Frames and grasp rows of every usable sequence whose object was ingested."""
+def read_sequences(root: Path, objects: dict[str, tuple[str, float]], convention: str, hand: HandAsset,
+                   lift_threshold: float, base: Path, rejects: Rejects) -> _SequenceColumns:
+    """Frames and grasp rows of every usable sequence whose object (id -> split, radius) was ingested."""
     entries, problems = graspxl.find_sequences(root)
     for item, path, reason in problems:
         rejects.add("sequence", item, display_path(path, base), reason)
@@ -158,7 +172,7 @@ def read_sequences(root: Path, splits: dict[str, str], convention: str, hand: Ha
     out = _SequenceColumns()
     for e in tqdm(entries, desc="sequences", unit="seq", disable=None):
         item, shown = f"{e.object_id}/{e.dataset}/{e.attempt}", display_path(e.path, base)
-        if e.object_id not in splits:
+        if e.object_id not in objects:
             rejects.add("sequence", item, shown, f"no ingested object '{e.object_id}' for this sequence")
             continue
         try:
@@ -172,18 +186,9 @@ def read_sequences(root: Path, splits: dict[str, str], convention: str, hand: Ha
         if frame is None:
             rejects.add("grasp", seq_id, shown, f"object never rises {lift_threshold * 1000:.1f} mm above its start")
             continue
-        out.grasp_rows.append(_grasp_row(seq_id, e, seq, frame, splits[e.object_id], rest_wrist))
+        split, radius = objects[e.object_id]
+        out.grasp_rows.append(_grasp_row(seq_id, e, seq, frame, split, rest_wrist, radius))
     return out
-
-
-def _rows_to_columns(schema: pa.Schema, rows: list[dict]) -> dict:
-    """Column lists from row dicts; fixed-size list columns become [N, n] float32 arrays."""
-    cols = {}
-    for f in schema:
-        values = [r[f.name] for r in rows]
-        is_vec = pa.types.is_fixed_size_list(f.type)
-        cols[f.name] = np.array(values, np.float32).reshape(len(rows), f.type.list_size) if is_vec else values
-    return cols
 
 
 def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, ycb_units: str, hand: HandAsset,
@@ -201,18 +206,19 @@ def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, yc
             rejects.add("object", row["object_id"], row["mesh_path"], "duplicate object id")
         else:
             rows.append(row)
-    splits = {r["object_id"]: r["split"] for r in rows}
-    seqs = read_sequences(graspxl_root, splits, convention, hand, lift_threshold, base, rejects) if graspxl_root \
+    objects = {r["object_id"]: (r["split"], 0.5 * float(np.linalg.norm(r["extents"]))) for r in rows}
+    seqs = read_sequences(graspxl_root, objects, convention, hand, lift_threshold, base, rejects) if graspxl_root \
         else _SequenceColumns()
+    _check_synthesis_hand(graspxl_root, hand)
     hand_meta = {"hand_model": hand.name, "hand_model_sha256": hand.checksum(),
                  "rest_wrist_J0": [round(float(x), 9) for x in hand.rest_joints()[0]]}
     seq_meta = {"source_convention": convention, "stored_convention": "original", "fps": graspxl.FPS,
                 **({"hand_model": hand.name, "hand_model_sha256": hand.checksum()} if convention != "original" else {})}
     return IngestResult(
-        objects=tables.build_table(tables.OBJECTS, _rows_to_columns(tables.OBJECTS, rows)),
+        objects=tables.build_table(tables.OBJECTS, tables.rows_to_columns(tables.OBJECTS, rows)),
         sequences=tables.with_metadata(tables.build_table(tables.SEQUENCES, seqs.columns()), seq_meta),
         grasps=tables.with_metadata(
-            tables.build_table(tables.GRASPS, _rows_to_columns(tables.GRASPS, seqs.grasp_rows)),
+            tables.build_table(tables.GRASPS, tables.rows_to_columns(tables.GRASPS, seqs.grasp_rows)),
             {"grasp_rule": GRASP_RULE, "lift_threshold_m": lift_threshold, "source_convention": convention,
              **hand_meta}),
         rejects=rejects.table())

@@ -12,13 +12,16 @@ from pipeline import atomic
 from pipeline.objects.surfaces import UVMesh
 
 
-def obj_text(mesh: UVMesh, name: str) -> str:
-    """Wavefront OBJ with one material and a UV per vertex (indices shared between v and vt)."""
-    lines = [f"# grasplat generated object {name}", f"mtllib {name}.mtl", f"o {name}"]
+def obj_text(mesh: UVMesh, name: str, textured: bool = True) -> str:
+    """Wavefront OBJ; textured: one material and a UV per vertex (indices shared between v and vt)."""
+    lines = [f"# grasplat object {name}"] + ([f"mtllib {name}.mtl"] if textured else []) + [f"o {name}"]
     lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in mesh.vertices]
-    lines += [f"vt {u:.6f} {v:.6f}" for u, v in mesh.uv]
-    lines.append("usemtl material_0")
-    lines += [f"f {a}/{a} {b}/{b} {c}/{c}" for a, b, c in mesh.faces + 1]
+    if textured:
+        lines += [f"vt {u:.6f} {v:.6f}" for u, v in mesh.uv]
+        lines.append("usemtl material_0")
+        lines += [f"f {a}/{a} {b}/{b} {c}/{c}" for a, b, c in mesh.faces + 1]
+    else:
+        lines += [f"f {a} {b} {c}" for a, b, c in mesh.faces + 1]
     return "\n".join(lines) + "\n"
 
 
@@ -35,9 +38,10 @@ def png_bytes(image: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def write_textured_obj(folder: Path, name: str, mesh: UVMesh, image: np.ndarray) -> Path:
-    """Write <name>.obj, <name>.mtl and <name>.png into folder; returns the OBJ path."""
-    atomic.write_bytes(folder / f"{name}.png", png_bytes(image))
-    atomic.write_text(folder / f"{name}.mtl", mtl_text(f"{name}.png"))
-    atomic.write_text(folder / f"{name}.obj", obj_text(mesh, name))
+def write_textured_obj(folder: Path, name: str, mesh: UVMesh, image: np.ndarray | None) -> Path:
+    """Write <name>.obj, and with an image <name>.mtl and <name>.png, into folder; returns the OBJ path."""
+    if image is not None:
+        atomic.write_bytes(folder / f"{name}.png", png_bytes(image))
+        atomic.write_text(folder / f"{name}.mtl", mtl_text(f"{name}.png"))
+    atomic.write_text(folder / f"{name}.obj", obj_text(mesh, name, textured=image is not None))
     return folder / f"{name}.obj"

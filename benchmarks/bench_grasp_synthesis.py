@@ -1,0 +1,53 @@
+"""Grasp synthesis speed on the embedded default objects, seconds per grasp on this CPU.
+
+Baseline (same run): the same first tries optimised one at a time instead of as one batch.
+Run: `python -m benchmarks.bench_grasp_synthesis [--objects 6]`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+import trimesh
+
+from pipeline.grasp.optimize import GraspModel, GraspSettings, optimise
+from pipeline.grasp.surface import ObjectSurface
+from pipeline.grasp.synthesize import SynthSettings, placements, final_tries, synthesize_grasps
+from pipeline.hand import load_hand
+from pipeline.objects.catalog import generate_object, object_ids
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--objects", type=int, default=6)
+    args = parser.parse_args()
+    model = GraspModel(load_hand(None))
+    print(f"hand: {model.asset.name}, torch threads {torch.get_num_threads()}")
+    total = grasps = passed = 0.0
+    batched = single = 0.0
+    for object_id in object_ids(args.objects):
+        mesh, _ = generate_object(object_id, 0, 16)
+        tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        tm.merge_vertices(merge_tex=True, merge_norm=True)
+        surface, table = ObjectSurface(tm.vertices, tm.faces), float(tm.vertices[:, 2].min())
+        start = time.perf_counter()
+        finals = final_tries(synthesize_grasps(model, surface, table, SynthSettings()))
+        total += time.perf_counter() - start
+        grasps += len(finals)
+        passed += sum(t.quality.passed for t in finals)
+        first = [p for _, p in list(placements(model, surface, table, 12))[:5]]
+        start = time.perf_counter()
+        optimise(model, surface, first, table, GraspSettings())
+        batched += time.perf_counter() - start
+        start = time.perf_counter()
+        for p in first:
+            optimise(model, surface, [p], table, GraspSettings())
+        single += time.perf_counter() - start
+    print(f"full synthesis (with retries): {total / grasps:.2f} s per grasp, {passed / grasps:.0%} of attempts pass")
+    print(f"first tries: batched {batched:.1f} s, one at a time {single:.1f} s, speed-up {single / batched:.1f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,64 @@
+"""Signed distance to an object's surface, with gradients, through open3d's RaycastingScene.
+
+Measured here (benchmarks/bench_signed_distance.py): open3d answers signed distance and closest
+points for a few thousand points on a 3k-face mesh in milliseconds, about two orders of magnitude
+faster than trimesh's proximity queries, so the optimiser queries the exact surface every step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+import torch
+from torch import Tensor
+
+
+class ObjectSurface:
+    """A closed triangle mesh (metres) to query; signed distance is negative inside."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
+        self.vertices = np.asarray(vertices, np.float64)
+        self.faces = np.asarray(faces, np.int64)
+        self.scene = o3d.t.geometry.RaycastingScene()
+        self.scene.add_triangles(o3d.core.Tensor(self.vertices.astype(np.float32)),
+                                 o3d.core.Tensor(self.faces.astype(np.uint32)))
+        a, b, c = (self.vertices[self.faces[:, i]] for i in range(3))
+        normals = np.cross(b - a, c - a)
+        self.face_normals = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-20)
+
+    def query(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Signed distance [N], closest surface point [N, 3] and outward unit normal there [N, 3]."""
+        q = o3d.core.Tensor(np.ascontiguousarray(points, np.float32))
+        hit = self.scene.compute_closest_points(q)
+        closest = hit["points"].numpy().astype(np.float64)
+        normal = self.face_normals[hit["primitive_ids"].numpy().astype(np.int64)]
+        inside = self.scene.compute_occupancy(q).numpy() > 0.5
+        dist = np.linalg.norm(points - closest, axis=1)
+        return np.where(inside, -dist, dist), closest, normal
+
+    def ray_hit(self, origin: np.ndarray, direction: np.ndarray) -> float:
+        """Distance along a ray to the first surface hit (inf when it misses)."""
+        return float(self.cast(origin[None], direction[None])[0][0])
+
+    def cast(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Hit distances [N] (inf on a miss) and outward normals [N, 3] at the hits of rays [N, 3] + [N, 3]."""
+        rays = o3d.core.Tensor(np.concatenate([origins, directions], axis=1).astype(np.float32))
+        hit = self.scene.cast_rays(rays)
+        t = hit["t_hit"].numpy().astype(np.float64)
+        ids = hit["primitive_ids"].numpy().astype(np.int64)
+        normals = np.where(np.isfinite(t)[:, None], self.face_normals[np.where(np.isfinite(t), ids, 0)], 0.0)
+        return t, normals
+
+    def signed_distance(self, points: Tensor) -> tuple[Tensor, Tensor]:  # [..., 3] -> [...], [..., 3]
+        """Differentiable signed distance: exact value, gradient along the closest-point direction."""
+        flat = points.detach().reshape(-1, 3).cpu().numpy().astype(np.float64)
+        dist, closest, normal = self.query(flat)
+        closest_t = torch.as_tensor(closest, dtype=points.dtype).reshape(points.shape)
+        normal_t = torch.as_tensor(normal, dtype=points.dtype).reshape(points.shape)
+        sign = torch.as_tensor(np.sign(dist) + (dist == 0), dtype=points.dtype).reshape(points.shape[:-1])
+        offset = points - closest_t
+        length = torch.sqrt((offset * offset).sum(-1) + 1e-18)
+        far = length.detach() > 1e-7
+        # Away from the surface the distance is |p - c| with c fixed; on it, the normal gives the slope.
+        value = torch.where(far, sign * length, (offset * normal_t).sum(-1))
+        return value, normal_t

@@ -1,0 +1,55 @@
+"""Bring a user's meshes (YCB layout, a GraspXL object folder, or a flat folder) into the GraspXL layout."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from pipeline.ingest import graspxl, meshes, ycb
+from pipeline.ingest.dataset import Rejects, display_path
+from pipeline.objects.export import write_textured_obj
+from pipeline.objects.surfaces import UVMesh
+
+
+def _find(root: Path) -> tuple[list[tuple[str, Path]], list]:
+    if (Path(root) / "object_dataset").is_dir():
+        entries, problems = graspxl.find_objects(root)
+        return [(e.object_id, e.mesh_path) for e in entries], problems
+    return ycb.find_ycb(root)
+
+
+def _texture(mesh: trimesh.Trimesh) -> tuple[np.ndarray | None, np.ndarray | None]:
+    uv = getattr(mesh.visual, "uv", None)
+    material = getattr(mesh.visual, "material", None)
+    image = getattr(material, "image", None) or getattr(material, "baseColorTexture", None)
+    if uv is None or image is None or len(uv) != len(mesh.vertices):
+        return None, None
+    return np.asarray(uv, np.float64), np.asarray(image.convert("RGB"))
+
+
+def import_meshes(mesh_root: Path, units: str, out_root: Path, base: Path, rejects: Rejects,
+                  size_class: str = "large") -> list[Path]:
+    """Write every usable mesh under mesh_root, in metres and centred, as out_root/object_dataset/<size>/<id>/."""
+    entries, problems = _find(mesh_root)
+    for item, path, reason in problems:
+        rejects.add("object", item, display_path(path, base), reason)
+    loaded = []
+    for object_id, path in entries:
+        try:
+            info = meshes.load_mesh(path, object_id)
+        except meshes.MeshError as exc:
+            rejects.add("object", object_id, display_path(path, base), str(exc))
+            continue
+        loaded.append((object_id, path, info))
+    scale = meshes.detect_scale([float(np.ptp(i.vertices, axis=0).max()) for _, _, i in loaded], units)
+    written = []
+    for object_id, path, info in loaded:
+        verts = info.vertices * scale
+        verts -= (verts.max(axis=0) + verts.min(axis=0)) / 2
+        uv, image = _texture(trimesh.load(path, force="mesh", process=False)) if info.textured else (None, None)
+        mesh = UVMesh(verts, info.faces, uv if uv is not None else np.zeros((len(verts), 2)))
+        written.append(write_textured_obj(Path(out_root) / "object_dataset" / size_class / object_id, object_id,
+                                          mesh, image))
+    return written

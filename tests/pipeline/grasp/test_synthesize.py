@@ -1,0 +1,48 @@
+import numpy as np
+import pytest
+import trimesh
+
+from pipeline.grasp.dataset import load_grasp_object
+from pipeline.grasp.optimize import GraspModel
+from pipeline.grasp.surface import ObjectSurface
+from pipeline.grasp.synthesize import SynthSettings, final_tries, synthesize_grasps
+from pipeline.ingest.meshes import MeshError
+from pipeline.objects.catalog import generate_object
+
+
+@pytest.fixture(scope="module")
+def model(open_hand):
+    return GraspModel(open_hand)
+
+
+def _surface(object_id: str) -> ObjectSurface:
+    mesh, _ = generate_object(object_id, 0, 16)
+    tm = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+    tm.merge_vertices(merge_tex=True, merge_norm=True)
+    return ObjectSurface(tm.vertices, tm.faces)
+
+
+@pytest.mark.parametrize("object_id", ["box_000", "cylinder_001"])
+def test_box_and_cylinder_grasps_pass(model, object_id):
+    surface = _surface(object_id)
+    tries = synthesize_grasps(model, surface, float(surface.vertices[:, 2].min()), SynthSettings(attempts=2))
+    finals = final_tries(tries)
+    assert len(finals) == 2 and all(t.quality.passed for t in finals)
+    for t in finals:
+        q = t.quality
+        assert q.touching[0] and sum(q.touching[1:]) >= 2 and q.max_penetration <= 0.002
+        assert np.linalg.norm(t.approach) == pytest.approx(1.0)
+    assert not np.allclose(finals[0].approach, finals[1].approach)  # attempts come from different directions
+
+
+def test_object_too_large_for_the_hand_gets_no_grasp(model):
+    big = trimesh.creation.box((0.4, 0.4, 0.4))
+    surface = ObjectSurface(big.vertices, big.faces)
+    assert synthesize_grasps(model, surface, -0.2, SynthSettings(attempts=1, candidates=8)) == []
+
+
+def test_degenerate_mesh_is_refused(tmp_path):
+    path = tmp_path / "flat.obj"
+    path.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0.1 0.1 0\nf 1 2 3\nf 2 4 3\n")
+    with pytest.raises(MeshError, match="degenerate"):
+        load_grasp_object("flat", path)
