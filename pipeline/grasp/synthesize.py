@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 import torch
@@ -25,6 +27,7 @@ class SynthSettings:
     retries: int = 7  # each failed attempt is tried again this many times from other directions
     candidates: int = 64  # approach directions considered before giving up
     grasp: GraspSettings = field(default_factory=GraspSettings)
+    validate: Callable[["Try"], str | None] | None = None  # e.g. a physics trial: a failure reason, or None
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,14 @@ def _run_batch(model: GraspModel, surface: ObjectSurface, table_z: float, batch:
     return out
 
 
+def _validated(t: Try, validate: Callable[[Try], str | None] | None) -> Try:
+    """t, failed with the validator's reason when a geometrically passing grasp does not pass it."""
+    problem = validate(t) if (validate is not None and t.quality.passed) else None
+    if problem is None:
+        return t
+    return dataclasses.replace(t, quality=dataclasses.replace(t.quality, passed=False, reason=f"validator: {problem}"))
+
+
 def synthesize_grasps(model: GraspModel, surface: ObjectSurface, table_z: float, settings: SynthSettings) -> list[Try]:
     """Every try, in order; each attempt slot ends with a passing try or after its retries."""
     pending = list(range(1, settings.attempts + 1))
@@ -78,6 +89,7 @@ def synthesize_grasps(model: GraspModel, surface: ObjectSurface, table_z: float,
         if not batch:
             break
         for t in _run_batch(model, surface, table_z, batch, settings.grasp, tries):
+            t = _validated(t, settings.validate)
             done.append(t)
             tries[t.attempt] += 1
             log.debug("attempt %d try %d: %s", t.attempt, t.try_index, describe(t.quality))

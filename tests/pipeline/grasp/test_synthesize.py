@@ -46,3 +46,30 @@ def test_degenerate_mesh_is_refused(tmp_path):
     path.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0.1 0.1 0\nf 1 2 3\nf 2 4 3\n")
     with pytest.raises(MeshError, match="degenerate"):
         load_grasp_object("flat", path)
+
+
+def test_a_validator_filters_grasps(model):
+    surface = _surface("box_000")
+    table = float(surface.vertices[:, 2].min())
+    calls = []
+
+    def refuse_first(t):
+        calls.append(t.candidate)
+        return "dropped in the trial" if len(calls) == 1 else None
+
+    tries = synthesize_grasps(model, surface, table, SynthSettings(attempts=1, validate=refuse_first))
+    assert tries[0].quality.reason == "validator: dropped in the trial" and not tries[0].quality.passed
+    assert final_tries(tries)[0].quality.passed and len(calls) == len(tries)
+
+
+def test_an_object_too_large_is_rejected_with_a_reason(tmp_path, model):
+    from pipeline.grasp.dataset import synthesize_dataset
+    from pipeline.ingest.dataset import Rejects
+
+    folder = tmp_path / "object_dataset" / "large" / "crate"
+    folder.mkdir(parents=True)
+    trimesh.creation.box((0.4, 0.4, 0.4)).export(folder / "crate.obj")
+    rejects = Rejects("synthesize")
+    tries = synthesize_dataset(tmp_path, model, SynthSettings(attempts=1, candidates=8), tmp_path, rejects)
+    assert tries.num_rows == 0
+    assert rejects.rows[0][1] == "crate" and "no pinch across the object fits the hand" in rejects.rows[0][3]
