@@ -112,7 +112,7 @@ GRASP_TRIES = _schema("grasp_tries", "One row per optimised grasp of the synthes
     _f("hand_trans", vec(3), "MANO translation in the object frame", "m"),
     _f("sequence_file", pa.string(), "the written mano_<k>.npy for a passing final try, else empty"),
     _f("input_camera", vec(16), "canonical input camera, camera-to-world row-major, OpenCV axes, world frame "
-       "of the sequence; the hand enters from the bottom right", "m"),
+       "of the sequence; the hand enters from the bottom right; NaN for tries that were not written", "m"),
 ], ["object_id", "attempt", "try_index"])
 
 REJECTS = _schema("rejects", "Inputs that were not ingested, with the reason; everything else was.", [

@@ -132,9 +132,8 @@ def _grasp_one(model: GraspModel, obj: GraspObject, folder: Path, settings: Synt
         path = folder / f"mano_{k}.npy"
         _save_npy(path, seq)
         written[t.attempt] = (display_path(path, base), input_camera(seq, obj.object_id, model.rest_wrist, radius))
-    for t in tries:
-        is_final = t in finals and t.attempt in written
-        seq_file, c2w = written[t.attempt] if is_final else ("", np.full((4, 4), np.nan))
+    for t in tries:  # a passing try is always the last of its slot
+        seq_file, c2w = written[t.attempt] if t.quality.passed else ("", np.full((4, 4), np.nan))
         rows.append(_try_row(obj.object_id, t, seq_file, c2w))
     if sheet_dir is not None:
         write_contact_sheet(sheet_dir / f"{obj.object_id}.png", model, obj, finals)
