@@ -38,3 +38,20 @@ stages:
       - ingest
     outs:
       - ${ingest.out_dir}
+  render:
+    cmd: python -m stages.render
+    deps:
+      - stages/render.py
+      - stages/_cli.py
+      - pipeline/render
+      - pipeline/hand
+      - pipeline/camera.py
+      - pipeline/tables.py
+      - pipeline/atomic.py
+      - ${ingest.out_dir}
+      - ${synthesize.out_dir}
+    params:
+      - hand
+      - render
+    outs:
+      - ${render.out_dir}

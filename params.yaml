@@ -22,3 +22,12 @@ ingest:
   lift_threshold_m: 0.005       # grasp frame: first frame the object has risen this much
   test_fraction: 0.2            # share of objects in the test split (stable hash of the id)
   out_dir: data/tables
+render:
+  tables_dir: data/tables       # ingest's tables (objects, grasps, sequences)
+  out_dir: data/renders         # images/<object>/<view>_{rgb,depth,mask}.png, views.parquet, rejects.parquet
+  size: 128                     # image edge in pixels (the paper: 512)
+  fov_deg: 40.0                 # vertical field of view of every camera
+  object_views: 24              # views of each object on a sphere (the paper: 200)
+  heldout_every: 8              # every n-th object view is held out (split test)
+  grasp_views: 8                # predefined hand + object viewpoints per grasp
+  only: []                      # object ids to render; empty renders all

@@ -44,6 +44,7 @@ make_venv() {
     .venv/bin/python -m pip install -q --upgrade pip
     .venv/bin/python -m pip install -q "$TORCH_SPEC"
     .venv/bin/python -m pip install -q -r requirements.txt -c constraints.txt
+    .venv/bin/python -m pip install -q --no-deps pyrender==0.1.45
     echo "$stamp" > .venv/.grasplat-installed
   fi
 }

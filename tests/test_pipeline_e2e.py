@@ -12,7 +12,8 @@ import yaml
 
 from tests.conftest import ROOT
 
-TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "retries": 1, "steps": 120}}
+TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "retries": 1, "steps": 120},
+        "render": {"size": 32, "object_views": 4, "heldout_every": 4, "grasp_views": 1}}
 
 
 def _copy_project(dest: Path) -> None:
@@ -50,12 +51,15 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
         _run(args, tmp_path)
     dvc = [sys.executable, "-m", "dvc"]
     first = _run(dvc + ["repro"], tmp_path)
-    assert "Running stage 'synthesize'" in first and "Running stage 'ingest'" in first
+    for stage in ("synthesize", "ingest", "render"):
+        assert f"Running stage '{stage}'" in first
     objects = pq.read_table(tmp_path / "data/tables/objects.parquet")
     assert objects.num_rows == 3 and set(objects.column("source").to_pylist()) == {"embedded"}
     assert pq.read_table(tmp_path / "data/tables/rejects.parquet").num_rows == 0
     tries = pq.read_table(tmp_path / "data/synth/grasp_tries.parquet")
     grasps = pq.read_table(tmp_path / "data/tables/grasps.parquet")
     assert grasps.num_rows == sum(1 for f in tries.column("sequence_file").to_pylist() if f) > 0
+    views = pq.read_table(tmp_path / "data/renders/views.parquet")
+    assert views.num_rows == 3 * 4 + 2 * grasps.num_rows
     second = _run(dvc + ["repro"], tmp_path)
     assert "Running stage" not in second and "up to date" in second

@@ -1,0 +1,154 @@
+"""Render every view later stages need: object views, grasp views and each grasp's input image."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import torch
+import trimesh
+from scipy.spatial.transform import Rotation
+from tqdm import tqdm
+
+from pipeline import camera, tables
+from pipeline.hand import HandLayer
+from pipeline.hand.asset import HandAsset
+from pipeline.ingest import meshes
+from pipeline.ingest.dataset import Rejects, display_path
+from pipeline.render import images
+from pipeline.render.cameras import intrinsics, orbit
+from pipeline.render.renderer import HAND, OBJECT, Frame, Renderer, object_mesh
+from pipeline.render.skin import skin_colors
+
+log = logging.getLogger("grasplat.render")
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """Sizes and counts; the paper used 200 object views at 512 px."""
+
+    size: int = 128
+    fov_deg: float = camera.INPUT_FOV_DEG
+    object_views: int = 24
+    heldout_every: int = 8  # every n-th object view is held out for evaluation
+    grasp_views: int = 8  # the predefined viewpoints the photometric loss samples from
+
+
+def _write(frame: Frame, out: Path, view_id: str, base: Path) -> dict:
+    paths = {k: out / f"{view_id}_{k}.png" for k in ("rgb", "depth", "mask")}
+    images.write_rgb(paths["rgb"], frame.rgb)
+    images.write_depth(paths["depth"], frame.depth)
+    images.write_labels(paths["mask"], frame.labels)
+    return {"image_path": display_path(paths["rgb"], base), "depth_path": display_path(paths["depth"], base),
+            "mask_path": display_path(paths["mask"], base)}
+
+
+def _row(view_id: str, kind: str, object_id: str, grasp_id: str | None, split: str, c2w: np.ndarray,
+         files: dict, s: RenderSettings) -> dict:
+    return {"view_id": view_id, "kind": kind, "object_id": object_id, "grasp_id": grasp_id, "split": split,
+            **files, "width": s.size, "height": s.size, "intrinsics": intrinsics(s.size, s.size, s.fov_deg),
+            "camera_to_world": c2w.reshape(16)}
+
+
+def object_radius(vertices: np.ndarray) -> float:
+    return 0.5 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
+
+
+def hand_mesh(layer: HandLayer, asset: HandAsset, grasp: dict) -> trimesh.Trimesh:
+    """The hand of a grasps-table row, posed in the object's frame."""
+    def t(key):
+        return torch.as_tensor(np.asarray(grasp[key], np.float32))[None]
+
+    with torch.no_grad():
+        verts = layer(t("hand_rot"), t("hand_pose"), t("betas"), t("hand_trans")).vertices[0].numpy()
+    return trimesh.Trimesh(verts, asset.faces, vertex_colors=skin_colors(asset), process=False)
+
+
+def input_camera_in_object_frame(grasp: dict, start_rot: np.ndarray, start_trans: np.ndarray) -> np.ndarray:
+    """The grasp's world-frame input camera expressed in the object's frame at the sequence start."""
+    to_world = np.eye(4)
+    to_world[:3, :3] = Rotation.from_rotvec(start_rot).as_matrix()
+    to_world[:3, 3] = start_trans
+    return np.linalg.inv(to_world) @ np.asarray(grasp["input_camera"], np.float64).reshape(4, 4)
+
+
+def render_object_views(renderer: Renderer, object_id: str, vertices: np.ndarray, s: RenderSettings, out: Path,
+                        base: Path) -> list[dict]:
+    """Views of the object alone on a sphere around it (the scene holds the object only)."""
+    radius = camera.distance_for_fov(object_radius(vertices), s.fov_deg, fill=0.8)
+    rows = []
+    for k, c2w in enumerate(orbit(np.zeros(3), radius, s.object_views, upper_only=False)):
+        view_id = f"{object_id}-object-{k:03d}"
+        split = "test" if (k % s.heldout_every) == s.heldout_every - 1 else "train"
+        rows.append(_row(view_id, "object", object_id, None, split, c2w,
+                         _write(renderer.render(c2w), out, view_id, base), s))
+    return rows
+
+
+def render_grasp_views(renderer: Renderer, layer: HandLayer, asset: HandAsset, object_id: str, vertices: np.ndarray,
+                       grasp: dict, start_pose: tuple, s: RenderSettings, out: Path, base: Path) -> list[dict]:
+    """The input image (object alone, canonical camera) and hand + object from the predefined viewpoints."""
+    grasp_id = grasp["sequence_id"]
+    stem = grasp_id.replace("/", "-")
+    renderer.set_mesh(HAND, None)
+    c2w = input_camera_in_object_frame(grasp, *start_pose)
+    rows = [_row(f"{stem}-input", "input", object_id, grasp_id, "train", c2w,
+                 _write(renderer.render(c2w), out, f"{stem}-input", base), s)]
+    renderer.set_mesh(HAND, hand_mesh(layer, asset, grasp))
+    radius = camera.distance_for_fov(object_radius(vertices) + 0.1, s.fov_deg, fill=0.9)
+    for k, view in enumerate(orbit(np.zeros(3), radius, s.grasp_views, upper_only=True)):
+        view_id = f"{stem}-view-{k:02d}"
+        rows.append(_row(view_id, "grasp", object_id, grasp_id, "train", view,
+                         _write(renderer.render(view), out, view_id, base), s))
+    renderer.set_mesh(HAND, None)
+    return rows
+
+
+def _start_poses(sequences: pa.Table) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    first = sequences.filter(pa.compute.equal(sequences.column("frame"), 0)).to_pylist()
+    return {r["sequence_id"]: (np.asarray(r["object_rot"]), np.asarray(r["object_trans"])) for r in first}
+
+
+def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, asset: HandAsset, s: RenderSettings,
+                   out: Path, base: Path, only: list[str] | None = None) -> tuple[pa.Table, pa.Table]:
+    """Render every object (or those in only) and its grasps; returns the views and rejects tables."""
+    rejects, rows = Rejects("render"), []
+    layer = HandLayer(asset)
+    starts = _start_poses(sequences)
+    by_object: dict[str, list[dict]] = {}
+    for g in grasps.to_pylist():
+        by_object.setdefault(g["object_id"], []).append(g)
+    renderer = Renderer(s.size, s.size, s.fov_deg)
+    try:
+        for obj in tqdm(objects.to_pylist(), desc="render", unit="obj", disable=None):
+            if only and obj["object_id"] not in only:
+                continue
+            rows += _render_one(renderer, layer, asset, obj, by_object.get(obj["object_id"], []), starts, s,
+                                out / obj["object_id"], base, rejects)
+    finally:
+        renderer.close()
+    return tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, rows)), rejects.table()
+
+
+def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dict, grasp_rows: list[dict],
+                starts: dict, s: RenderSettings, out: Path, base: Path, rejects: Rejects) -> list[dict]:
+    """All views of one object; a mesh that cannot be rendered becomes a reject."""
+    object_id, path = obj["object_id"], base / obj["mesh_path"]
+    try:
+        info = meshes.load_mesh(path, object_id)
+        mesh = trimesh.load(path, force="mesh", process=False)
+        mesh.apply_scale(obj["scale_to_m"])
+        mesh.apply_translation(-np.asarray(obj["center_offset"]))
+        renderer.set_mesh(OBJECT, object_mesh(mesh, np.asarray(obj["base_color"])))
+    except (meshes.MeshError, ValueError, OSError) as exc:
+        rejects.add("object", object_id, display_path(path, base), f"cannot render: {exc}")
+        return []
+    verts = info.vertices * obj["scale_to_m"] - np.asarray(obj["center_offset"])
+    rows = render_object_views(renderer, object_id, verts, s, out, base)
+    for g in grasp_rows:
+        rows += render_grasp_views(renderer, layer, asset, object_id, verts, g, starts[g["sequence_id"]], s, out, base)
+    renderer.set_mesh(OBJECT, None)
+    return rows

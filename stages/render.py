@@ -1,0 +1,36 @@
+"""Render object views, grasp views and input images off-screen, with the views table."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from pipeline import tables
+from pipeline.hand import HandAssetError, load_hand
+from pipeline.render.dataset import RenderSettings, render_dataset
+from stages._cli import stage_params
+
+log = logging.getLogger("grasplat.render")
+
+
+def main(argv: list[str] | None = None) -> None:
+    params = stage_params("render", __doc__, argv, shared=("hand",))
+    p, hand_p = params["render"], params["hand"]
+    src, out = Path(p["tables_dir"]), Path(p["out_dir"])
+    try:
+        hand = load_hand(hand_p["model"] or None, cache=bool(hand_p["cache_npz"]))
+        inputs = {name: tables.read_table(src / f"{name}.parquet") for name in ("objects", "grasps", "sequences")}
+    except (FileNotFoundError, HandAssetError) as exc:
+        raise SystemExit(f"render failed: {exc}") from None
+    settings = RenderSettings(size=p["size"], fov_deg=p["fov_deg"], object_views=p["object_views"],
+                              heldout_every=p["heldout_every"], grasp_views=p["grasp_views"])
+    views, rejects = render_dataset(inputs["objects"], inputs["grasps"], inputs["sequences"], hand, settings,
+                                    out / "images", Path.cwd(), only=list(p["only"]) or None)
+    tables.write_table(views, out / "views.parquet")
+    tables.write_table(rejects, out / "rejects.parquet")
+    log.info("render: %d views of %d objects, %d rejects -> %s", views.num_rows,
+             len(set(views.column("object_id").to_pylist())), rejects.num_rows, out)
+
+
+if __name__ == "__main__":
+    main()

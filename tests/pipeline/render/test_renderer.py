@@ -1,0 +1,55 @@
+import numpy as np
+import pytest
+import trimesh
+
+from pipeline.camera import look_at, project
+from pipeline.render.cameras import fibonacci_directions, intrinsics
+from pipeline.render.renderer import HAND, OBJECT, Renderer, object_mesh
+
+SIZE, FOV = 160, 40.0
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    r = Renderer(SIZE, SIZE, FOV)
+    yield r
+    r.close()
+
+
+def _sphere():
+    return trimesh.creation.icosphere(subdivisions=4, radius=0.05)
+
+
+def test_cameras_project_visible_vertices_onto_the_mask_and_depth(renderer):
+    sphere = _sphere()
+    renderer.set_mesh(OBJECT, object_mesh(sphere, np.array([0.6, 0.3, 0.2])))
+    for direction in fibonacci_directions(5, upper_only=False):
+        c2w = look_at(direction * 0.3 + [0.01, -0.02, 0.0], np.array([0.01, 0.0, 0.0]))
+        frame = renderer.render(c2w)
+        view = c2w[:3, 2]
+        visible = sphere.vertex_normals @ -view > 0.3
+        px = project(sphere.vertices[visible], c2w, SIZE, SIZE, FOV)
+        cols, rows = np.floor(px).astype(int).T
+        assert (frame.labels[rows, cols] == OBJECT).mean() > 0.99  # reprojection error under a pixel
+        cam_z = (sphere.vertices[visible] - c2w[:3, 3]) @ view
+        assert np.median(np.abs(frame.depth[rows, cols] - cam_z)) < 1e-3
+    renderer.set_mesh(OBJECT, None)
+
+
+def test_labels_partition_the_image_and_match_depth(renderer):
+    renderer.set_mesh(OBJECT, object_mesh(_sphere(), np.array([0.6, 0.3, 0.2])))
+    hand = trimesh.creation.box((0.03, 0.03, 0.03))
+    hand.apply_translation([0.0, 0.0, 0.06])
+    renderer.set_mesh(HAND, object_mesh(hand, np.array([0.9, 0.7, 0.6])))
+    frame = renderer.render(look_at(np.array([0.3, 0.05, 0.1]), np.zeros(3)))
+    assert set(np.unique(frame.labels)) == {0, 1, 2}
+    np.testing.assert_array_equal(frame.labels == 0, frame.depth == 0)
+    assert (frame.rgb[frame.labels == 0] == 255).all()  # white background
+    renderer.set_mesh(HAND, None)
+    renderer.set_mesh(OBJECT, None)
+
+
+def test_intrinsics_are_centred():
+    fx, fy, cx, cy = intrinsics(200, 100, 40.0)
+    assert fx == fy and (cx, cy) == (100, 50)
+    assert fy == pytest.approx(50 / np.tan(np.deg2rad(20)))
