@@ -28,6 +28,9 @@ render:
   size: 128                     # image edge in pixels (the paper: 512)
   fov_deg: 40.0                 # vertical field of view of every camera
   object_views: 24              # views of each object on a sphere (the paper: 200)
-  heldout_every: 8              # every n-th object view is held out (split test)
+  heldout_every: 8              # every n-th object view and hand pose is held out (split test)
   grasp_views: 8                # predefined hand + object viewpoints per grasp
+  hand_poses: 12                # poses of the hand alone (open, grasp poses, synergy samples)
+  hand_views: 6                 # views per hand pose
   only: []                      # object ids to render; empty renders all
+  workers: 2                    # local worker processes (one llvmpipe thread each); 1 renders in-process

@@ -115,11 +115,12 @@ GRASP_TRIES = _schema("grasp_tries", "One row per optimised grasp of the synthes
        "of the sequence; the hand enters from the bottom right; NaN for tries that were not written", "m"),
 ], ["object_id", "attempt", "try_index"])
 
-VIEWS = _schema("views", "One row per rendered view: object alone, hand and object (grasp), or input image.", [
+VIEWS = _schema("views", "One row per rendered view: object alone, hand alone, hand and object, or input image.", [
     _f("view_id", pa.string(), "unique id, also the file stem"),
-    _f("kind", pa.string(), "object | grasp | input"),
-    _f("object_id", pa.string(), "object shown"),
-    _f("grasp_id", pa.string(), "sequence_id of the grasp shown; null for object views", nullable=True),
+    _f("kind", pa.string(), "object | hand | grasp | input"),
+    _f("object_id", pa.string(), "object shown; null for hand views", nullable=True),
+    _f("grasp_id", pa.string(), "sequence_id of the grasp shown; null for object and hand views", nullable=True),
+    _f("pose_id", pa.int32(), "hand_poses row shown in a hand view; null otherwise", nullable=True),
     _f("split", pa.string(), "train | test (held-out views for evaluation)"),
     _f("image_path", pa.string(), "8-bit RGB PNG, white background"),
     _f("depth_path", pa.string(), "16-bit PNG: linear depth along the view axis in units of 0.1 mm, 0 = none"),
@@ -128,8 +129,16 @@ VIEWS = _schema("views", "One row per rendered view: object alone, hand and obje
     _f("height", pa.int32(), "pixels"),
     _f("intrinsics", vec(4), "fx, fy, cx, cy in pixels; pixel centres at integer + 0.5", "px"),
     _f("camera_to_world", vec(16), "row-major 4x4, OpenCV axes (x right, y down, z forward), in the object's "
-       "own frame (the mesh file's coordinates, metres)", "m"),
-], ["kind", "object_id", "view_id"])
+       "own frame (the mesh file's coordinates, metres); for hand views in the hand layer's output frame", "m"),
+], ["kind", "view_id"])
+
+HAND_POSES = _schema("hand_poses", "Hand poses rendered alone for the hand model's 3DGS fit.", [
+    _f("pose_id", pa.int32(), "pose index"),
+    _f("source", pa.string(), "open | grasp | random (synergy samples inside the joint limits)"),
+    _f("split", pa.string(), "train | test (held-out poses)"),
+    _f("hand_pose", vec(45), "absolute MANO joint rotations (flat hand mean), axis-angle; global rotation and "
+       "translation are zero", "rad"),
+], ["pose_id"])
 
 REJECTS = _schema("rejects", "Inputs that were not ingested, with the reason; everything else was.", [
     _f("stage", pa.string(), "stage that rejected the item"),

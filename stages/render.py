@@ -23,13 +23,16 @@ def main(argv: list[str] | None = None) -> None:
     except (FileNotFoundError, HandAssetError) as exc:
         raise SystemExit(f"render failed: {exc}") from None
     settings = RenderSettings(size=p["size"], fov_deg=p["fov_deg"], object_views=p["object_views"],
-                              heldout_every=p["heldout_every"], grasp_views=p["grasp_views"])
-    views, rejects = render_dataset(inputs["objects"], inputs["grasps"], inputs["sequences"], hand, settings,
-                                    out / "images", Path.cwd(), only=list(p["only"]) or None)
+                              heldout_every=p["heldout_every"], grasp_views=p["grasp_views"],
+                              hand_poses=p["hand_poses"], hand_views=p["hand_views"])
+    views, poses, rejects = render_dataset(inputs["objects"], inputs["grasps"], inputs["sequences"], hand, settings,
+                                    out, Path.cwd(), only=list(p["only"]) or None,
+                                    workers=int(p["workers"]))
     tables.write_table(views, out / "views.parquet")
+    tables.write_table(poses, out / "hand_poses.parquet")
     tables.write_table(rejects, out / "rejects.parquet")
     log.info("render: %d views of %d objects, %d rejects -> %s", views.num_rows,
-             len(set(views.column("object_id").to_pylist())), rejects.num_rows, out)
+             len(set(views.column("object_id").drop_null().to_pylist())), rejects.num_rows, out)
 
 
 if __name__ == "__main__":

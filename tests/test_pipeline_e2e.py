@@ -13,7 +13,8 @@ import yaml
 from tests.conftest import ROOT
 
 TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "retries": 1, "steps": 120},
-        "render": {"size": 32, "object_views": 4, "heldout_every": 4, "grasp_views": 1}}
+        "render": {"size": 32, "object_views": 4, "heldout_every": 4, "grasp_views": 1, "hand_poses": 2,
+                   "hand_views": 2}}
 
 
 def _copy_project(dest: Path) -> None:
@@ -60,6 +61,6 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     grasps = pq.read_table(tmp_path / "data/tables/grasps.parquet")
     assert grasps.num_rows == sum(1 for f in tries.column("sequence_file").to_pylist() if f) > 0
     views = pq.read_table(tmp_path / "data/renders/views.parquet")
-    assert views.num_rows == 3 * 4 + 2 * grasps.num_rows
+    assert views.num_rows == 3 * 4 + 2 * grasps.num_rows + 2 * 2
     second = _run(dvc + ["repro"], tmp_path)
     assert "Running stage" not in second and "up to date" in second

@@ -14,12 +14,14 @@ from scipy.spatial.transform import Rotation
 from tqdm import tqdm
 
 from pipeline import camera, tables
+from pipeline.executor import map_ordered
 from pipeline.hand import HandLayer
 from pipeline.hand.asset import HandAsset
 from pipeline.ingest import meshes
 from pipeline.ingest.dataset import Rejects, display_path
-from pipeline.render import images
-from pipeline.render.cameras import intrinsics, orbit
+from pipeline.render.cameras import orbit
+from pipeline.render.hand_views import hand_pose_set, render_hand_views
+from pipeline.render.records import view_row, write_sheet, write_view
 from pipeline.render.renderer import HAND, OBJECT, Frame, Renderer, object_mesh
 from pipeline.render.skin import skin_colors
 
@@ -33,24 +35,10 @@ class RenderSettings:
     size: int = 128
     fov_deg: float = camera.INPUT_FOV_DEG
     object_views: int = 24
-    heldout_every: int = 8  # every n-th object view is held out for evaluation
+    heldout_every: int = 8  # every n-th object view (and hand pose) is held out for evaluation
     grasp_views: int = 8  # the predefined viewpoints the photometric loss samples from
-
-
-def _write(frame: Frame, out: Path, view_id: str, base: Path) -> dict:
-    paths = {k: out / f"{view_id}_{k}.png" for k in ("rgb", "depth", "mask")}
-    images.write_rgb(paths["rgb"], frame.rgb)
-    images.write_depth(paths["depth"], frame.depth)
-    images.write_labels(paths["mask"], frame.labels)
-    return {"image_path": display_path(paths["rgb"], base), "depth_path": display_path(paths["depth"], base),
-            "mask_path": display_path(paths["mask"], base)}
-
-
-def _row(view_id: str, kind: str, object_id: str, grasp_id: str | None, split: str, c2w: np.ndarray,
-         files: dict, s: RenderSettings) -> dict:
-    return {"view_id": view_id, "kind": kind, "object_id": object_id, "grasp_id": grasp_id, "split": split,
-            **files, "width": s.size, "height": s.size, "intrinsics": intrinsics(s.size, s.size, s.fov_deg),
-            "camera_to_world": c2w.reshape(16)}
+    hand_poses: int = 12  # poses of the hand alone: open, grasp poses, then synergy samples
+    hand_views: int = 6  # views of each hand pose
 
 
 def object_radius(vertices: np.ndarray) -> float:
@@ -83,8 +71,8 @@ def render_object_views(renderer: Renderer, object_id: str, vertices: np.ndarray
     for k, c2w in enumerate(orbit(np.zeros(3), radius, s.object_views, upper_only=False)):
         view_id = f"{object_id}-object-{k:03d}"
         split = "test" if (k % s.heldout_every) == s.heldout_every - 1 else "train"
-        rows.append(_row(view_id, "object", object_id, None, split, c2w,
-                         _write(renderer.render(c2w), out, view_id, base), s))
+        rows.append(view_row(view_id, "object", object_id, None, split, c2w,
+                         write_view(renderer.render(c2w), out, view_id, base), s))
     return rows
 
 
@@ -95,14 +83,14 @@ def render_grasp_views(renderer: Renderer, layer: HandLayer, asset: HandAsset, o
     stem = grasp_id.replace("/", "-")
     renderer.set_mesh(HAND, None)
     c2w = input_camera_in_object_frame(grasp, *start_pose)
-    rows = [_row(f"{stem}-input", "input", object_id, grasp_id, "train", c2w,
-                 _write(renderer.render(c2w), out, f"{stem}-input", base), s)]
+    rows = [view_row(f"{stem}-input", "input", object_id, grasp_id, "train", c2w,
+                 write_view(renderer.render(c2w), out, f"{stem}-input", base), s)]
     renderer.set_mesh(HAND, hand_mesh(layer, asset, grasp))
     radius = camera.distance_for_fov(object_radius(vertices) + 0.1, s.fov_deg, fill=0.9)
     for k, view in enumerate(orbit(np.zeros(3), radius, s.grasp_views, upper_only=True)):
         view_id = f"{stem}-view-{k:02d}"
-        rows.append(_row(view_id, "grasp", object_id, grasp_id, "train", view,
-                         _write(renderer.render(view), out, view_id, base), s))
+        rows.append(view_row(view_id, "grasp", object_id, grasp_id, "train", view,
+                         write_view(renderer.render(view), out, view_id, base), s))
     renderer.set_mesh(HAND, None)
     return rows
 
@@ -112,29 +100,54 @@ def _start_poses(sequences: pa.Table) -> dict[str, tuple[np.ndarray, np.ndarray]
     return {r["sequence_id"]: (np.asarray(r["object_rot"]), np.asarray(r["object_trans"])) for r in first}
 
 
+_WORKER: dict = {}
+
+
+def _init_worker(asset: HandAsset, s: RenderSettings, grasps: dict, starts: dict, out: Path, base: Path) -> None:
+    """Per process: one renderer and hand layer, reused for every object the process renders."""
+    _WORKER.update(renderer=Renderer(s.size, s.size, s.fov_deg), layer=HandLayer(asset), asset=asset, settings=s,
+                   grasps=grasps, starts=starts, out=out, base=base)
+
+
+def _render_task(obj: dict) -> tuple[list[dict], list[tuple]]:
+    w = _WORKER
+    problems = Rejects("render")
+    rows = _render_one(w["renderer"], w["layer"], w["asset"], obj, w["grasps"].get(obj["object_id"], []),
+                       w["starts"], w["settings"], w["out"] / "images" / obj["object_id"], w["base"], problems,
+                       w["out"] / "sheets" / f"{obj['object_id']}.png")
+    return rows, problems.rows
+
+
 def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, asset: HandAsset, s: RenderSettings,
-                   out: Path, base: Path, only: list[str] | None = None) -> tuple[pa.Table, pa.Table]:
-    """Render every object (or those in only) and its grasps; returns the views and rejects tables."""
-    rejects, rows = Rejects("render"), []
-    layer = HandLayer(asset)
-    starts = _start_poses(sequences)
+                   out: Path, base: Path, only: list[str] | None = None, workers: int = 1) -> tuple:
+    """Render the hand alone, then every object (or those in only) and its grasps, over workers processes,
+    into out/images/<object>/ (the hand into out/images/hand/), with one sheet per object in out/sheets/.
+
+    Returns the views, hand_poses and rejects tables.
+    """
     by_object: dict[str, list[dict]] = {}
     for g in grasps.to_pylist():
         by_object.setdefault(g["object_id"], []).append(g)
+    grasp_poses = np.array(grasps.column("hand_pose").to_pylist(), np.float64).reshape(-1, 45) + asset.hands_mean
+    poses = hand_pose_set(asset, grasp_poses, s.hand_poses, s.heldout_every)
     renderer = Renderer(s.size, s.size, s.fov_deg)
     try:
-        for obj in tqdm(objects.to_pylist(), desc="render", unit="obj", disable=None):
-            if only and obj["object_id"] not in only:
-                continue
-            rows += _render_one(renderer, layer, asset, obj, by_object.get(obj["object_id"], []), starts, s,
-                                out / obj["object_id"], base, rejects)
+        rows = render_hand_views(renderer, asset, poses, s.hand_views, s, out / "images" / "hand", base)
     finally:
         renderer.close()
-    return tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, rows)), rejects.table()
+    todo = [o for o in objects.to_pylist() if not only or o["object_id"] in only]
+    results = map_ordered(_render_task, tqdm(todo, desc="render", unit="obj", disable=None), workers,
+                          _init_worker, (asset, s, by_object, _start_poses(sequences), out, base))
+    rejects = Rejects("render")
+    for obj_rows, problems in results:
+        rows += obj_rows
+        for problem in problems:
+            rejects.add(*problem)
+    return tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, rows)), poses, rejects.table()
 
 
 def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dict, grasp_rows: list[dict],
-                starts: dict, s: RenderSettings, out: Path, base: Path, rejects: Rejects) -> list[dict]:
+                starts: dict, s: RenderSettings, out: Path, base: Path, rejects: Rejects, sheet: Path) -> list[dict]:
     """All views of one object; a mesh that cannot be rendered becomes a reject."""
     object_id, path = obj["object_id"], base / obj["mesh_path"]
     try:
@@ -151,4 +164,5 @@ def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dic
     for g in grasp_rows:
         rows += render_grasp_views(renderer, layer, asset, object_id, verts, g, starts[g["sequence_id"]], s, out, base)
     renderer.set_mesh(OBJECT, None)
+    write_sheet(sheet, rows, base)
     return rows

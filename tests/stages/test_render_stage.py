@@ -14,5 +14,5 @@ def test_render_runs_alone_with_overrides(tmp_path):
         res = run_stage(name, *overrides)
         assert res.returncode == 0, res.stderr
     views = pq.read_table(out / "views.parquet").to_pandas()
-    assert set(views.object_id) == {"box_000"} and (views.kind == "object").sum() == 2
+    assert set(views.object_id.dropna()) == {"box_000"} and (views.kind == "object").sum() == 2
     assert (views.kind == "input").sum() == (views.kind == "grasp").sum() >= 1

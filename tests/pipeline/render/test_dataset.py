@@ -15,7 +15,7 @@ from pipeline.objects.catalog import write_catalog
 from pipeline.render.dataset import RenderSettings, render_dataset
 from pipeline.render.images import read_depth
 
-SETTINGS = RenderSettings(size=64, object_views=8, heldout_every=4, grasp_views=2)
+SETTINGS = RenderSettings(size=64, object_views=8, heldout_every=4, grasp_views=2, hand_poses=4, hand_views=2)
 
 
 @pytest.fixture(scope="module")
@@ -33,11 +33,15 @@ def _render(tables_in, open_hand, out: Path, objects=None):
 
 
 def test_views_table_and_files(tables_in, open_hand, tmp_path):
-    views, rejects = _render(tables_in, open_hand, tmp_path)
+    views, poses, rejects = _render(tables_in, open_hand, tmp_path)
     root = tables_in[0]
     assert rejects.num_rows == 0
     kinds = views.to_pandas().kind.value_counts().to_dict()
-    assert kinds == {"object": 8, "input": 1, "grasp": 2}
+    assert kinds == {"object": 8, "input": 1, "grasp": 2, "hand": 8}
+    assert poses.column("source").to_pylist() == ["open", "grasp", "random", "random"]
+    assert poses.column("split").to_pylist() == ["train", "train", "train", "test"]
+    hand_view = views.to_pandas().query("kind == 'hand'").iloc[0]
+    assert set(np.unique(np.asarray(Image.open(root / hand_view.mask_path)))) == {0, 2}
     assert views.to_pandas().query("kind == 'object'").split.tolist().count("test") == 2
     row = views.to_pylist()[0]
     rgb = np.asarray(Image.open(root / row["image_path"]))
@@ -50,7 +54,7 @@ def test_views_table_and_files(tables_in, open_hand, tmp_path):
 
 
 def test_hand_starts_in_the_bottom_right_quadrant_of_the_input_image(tables_in, open_hand, tmp_path):
-    views, _ = _render(tables_in, open_hand, tmp_path)
+    views, _, _ = _render(tables_in, open_hand, tmp_path)
     grasps = tables_in[1].grasps.to_pylist()
     seqs = tables_in[1].sequences.to_pandas()
     for view in views.to_pandas().query("kind == 'input'").itertuples():
@@ -68,7 +72,7 @@ def test_same_params_give_same_bytes(tables_in, open_hand, tmp_path):
         _render(tables_in, open_hand, tmp_path / run)
         digests.append({p.relative_to(tmp_path / run).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
                         for p in sorted((tmp_path / run).rglob("*.png"))})
-    assert digests[0] == digests[1] and len(digests[0]) == 33
+    assert digests[0] == digests[1] and len(digests[0]) == 3 * (11 + 8) + 1  # views and the object's sheet
 
 
 def test_a_broken_mesh_lands_in_rejects(tables_in, open_hand, tmp_path):
@@ -78,6 +82,18 @@ def test_a_broken_mesh_lands_in_rejects(tables_in, open_hand, tmp_path):
     broken.write_text("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     row = {**t.objects.to_pylist()[0], "object_id": "broken", "mesh_path": broken.relative_to(root).as_posix()}
     objects = pa.concat_tables([t.objects, pa.Table.from_pylist([row], schema=t.objects.schema)])
-    views, rejects = _render(tables_in, open_hand, tmp_path, objects)
+    views, _, rejects = _render(tables_in, open_hand, tmp_path, objects)
     assert rejects.to_pylist()[0]["item"] == "broken" and "NaN" in rejects.to_pylist()[0]["reason"]
-    assert views.num_rows == 11  # the good object still rendered
+    assert views.num_rows == 11 + 8  # the good object and the hand still rendered
+
+
+def test_worker_processes_give_the_same_views(tables_in, open_hand, tmp_path):
+    root, t = tables_in
+    copy = {**t.objects.to_pylist()[0], "object_id": "box_copy"}
+    objects = pa.concat_tables([t.objects, pa.Table.from_pylist([copy], schema=t.objects.schema)])
+    one = render_dataset(objects, t.grasps, t.sequences, open_hand, SETTINGS, tmp_path / "one", root)[0]
+    two = render_dataset(objects, t.grasps, t.sequences, open_hand, SETTINGS, tmp_path / "two", root, workers=2)[0]
+    assert set(one.column("object_id").to_pylist()) == {None, "box_000", "box_copy"}
+    assert one.column("view_id").to_pylist() == two.column("view_id").to_pylist()
+    for a, b in zip(sorted((tmp_path / "one").rglob("*.png")), sorted((tmp_path / "two").rglob("*.png"))):
+        assert a.read_bytes() == b.read_bytes()
