@@ -138,6 +138,8 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
     todo = [o for o in objects.to_pylist() if not only or o["object_id"] in only]
     results = map_ordered(_render_task, tqdm(todo, desc="render", unit="obj", disable=None), workers,
                           _init_worker, (asset, s, by_object, _start_poses(sequences), out, base))
+    if "renderer" in _WORKER:  # the work ran in this process
+        _WORKER.pop("renderer").close()
     rejects = Rejects("render")
     for obj_rows, problems in results:
         rows += obj_rows

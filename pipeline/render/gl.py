@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import logging
 import os
 
 import numpy as np
@@ -22,6 +23,7 @@ def load_pyrender():
       normalised to its integer address.
     """
     os.environ.setdefault("PYOPENGL_PLATFORM", "osmesa")
+    logging.getLogger("OpenGL").setLevel(logging.WARNING)  # its INFO lines are import-time chatter
     if not hasattr(np, "infty"):
         np.infty = np.inf
     from OpenGL import contextdata
