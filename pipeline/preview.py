@@ -6,7 +6,6 @@ import numpy as np
 import trimesh
 from PIL import Image, ImageDraw
 
-SKIN = np.array([0.87, 0.68, 0.58])
 BACKGROUND = 245
 
 

@@ -20,6 +20,7 @@ from pipeline.grasp.surface import ObjectSurface
 from pipeline.grasp.synthesize import SynthSettings, Try, final_tries, synthesize_grasps
 from pipeline.ingest import graspxl, meshes
 from pipeline.ingest.dataset import Rejects, display_path
+from pipeline.render.skin import SKIN
 
 log = logging.getLogger("grasplat.synthesize")
 TABLE_TOP = 0.5  # GraspXL's world: the table top is at z = 0.5 m
@@ -75,7 +76,7 @@ def _hand_points(model: GraspModel, t: Try, count: int = 20000):
                           torch.as_tensor(t.grasp.pose[None], dtype=torch.float32), None,
                           torch.as_tensor(t.grasp.trans[None], dtype=torch.float32))
     return preview.surface_points(out.vertices[0].numpy().astype(np.float64), model.asset.faces, count, 0,
-                                  preview.SKIN)
+                                  SKIN)
 
 
 def _object_points(obj: GraspObject, count: int = 20000):

@@ -19,13 +19,12 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class HandParts:
-    """Pads, digit vertex sets and the rest palm frame of one hand model."""
+    """Pads, digit vertex sets and the rest palm point and normal of one hand model."""
 
     pads: np.ndarray  # [5] vertex on each distal pad, digits in DIGITS order
     digit_vertices: tuple  # five vertex index arrays: middle and distal phalanx of each digit
     palm_point: np.ndarray  # [3] rest point on the palm's skin, below the palm centre
     palm_normal: np.ndarray  # [3] rest palm normal (out of the palm)
-    finger_dir: np.ndarray  # [3] rest wrist-to-middle-knuckle direction, orthogonal to palm_normal
 
 
 def hand_parts(asset: HandAsset) -> HandParts:
@@ -43,11 +42,8 @@ def hand_parts(asset: HandAsset) -> HandParts:
         pads.append(int(distal[np.argmax(rel @ pad_dir + 0.3 * (rel @ twist))]))
         digits.append(np.flatnonzero(w[:, mid] + w[:, tip] > 0.5))
     center = j[[0, 1, 4, 7, 10]].mean(axis=0)
-    finger = _unit(j[4] - j[0])
-    finger = _unit(finger - (finger @ normal) * normal)
     rel = v - center
     lateral = np.linalg.norm(rel - (rel @ normal)[:, None] * normal, axis=1)
     palm = (w[:, 0] > 0.5) & (lateral < 0.015)
     return HandParts(pads=np.array(pads), digit_vertices=tuple(digits),
-                     palm_point=center + normal * float((rel[palm] @ normal).max()), palm_normal=normal,
-                     finger_dir=finger)
+                     palm_point=center + normal * float((rel[palm] @ normal).max()), palm_normal=normal)

@@ -91,41 +91,45 @@ class OptimResult:
     rot: np.ndarray  # [B, 3] global orientation, axis-angle
     pose: np.ndarray  # [B, 45] absolute axis-angle pose
     trans: np.ndarray  # [B, 3] MANO translation
-    energy: np.ndarray  # [B]
+
+
+def grasp_energy(model: GraspModel, surface: ObjectSurface, out, angles: Tensor, goals: tuple[Tensor, Tensor],
+                 table_z: float, settings: GraspSettings, ramp: float, lead: float) -> Tensor:  # -> [B]
+    """Total grasp energy of a batch of posed hands (out: HandOutput, angles [B, 15, 3])."""
+    w = settings.weights
+    digit_w = torch.as_tensor(settings.digit_weights, dtype=torch.float32)
+    dist, normal = surface.signed_distance(out.vertices)
+    idx = model.digit_index
+    touch, point, touch_normal = energy.digit_contacts(dist[:, idx], out.vertices[:, idx], normal[:, idx])
+    return (w["contact"] * energy.contact(touch, digit_w)
+            + ramp * w["penetration"] * energy.penetration(dist)
+            + w["wrench"] * energy.wrench_residual(point, touch_normal, energy.engaged(touch), 0.05)
+            + w["table"] * energy.below_table(out.vertices, table_z)
+            + w["self"] * energy.self_collision(out.joints21[:, model.keypoints], model.digit_of)
+            + w["prior"] * energy.pose_prior(angles, model.relaxed)
+            + lead * w["guide"] * energy.guide(out.vertices[:, model.parts.pads], *goals))
 
 
 def optimise(model: GraspModel, surface: ObjectSurface, placements: list[Placement], table_z: float,
              settings: GraspSettings) -> OptimResult:
     """Minimise the grasp energy from each placement, all in one batch."""
-    batch = len(placements)
-    rot0 = torch.as_tensor(np.stack([p.rot for p in placements]), dtype=torch.float32)
-    omega = torch.zeros(batch, 3, requires_grad=True)
-    trans = torch.as_tensor(np.stack([p.trans for p in placements]), dtype=torch.float32).requires_grad_()
-    z = model.unconstrained(np.repeat(open_angles()[None], batch, 0)).requires_grad_()
+    def stack(key: str) -> Tensor:
+        return torch.as_tensor(np.stack([getattr(p, key) for p in placements]), dtype=torch.float32)
+
+    rot0, goals = stack("rot"), (stack("thumb_goal"), stack("fingers_goal"))
+    omega = torch.zeros(len(placements), 3, requires_grad=True)
+    trans = stack("trans").requires_grad_()
+    z = model.unconstrained(np.repeat(open_angles()[None], len(placements), 0)).requires_grad_()
     opt = torch.optim.Adam([{"params": [omega], "lr": settings.lr_rot}, {"params": [trans], "lr": settings.lr_trans},
                             {"params": [z], "lr": settings.lr_pose}])
     decay = torch.optim.lr_scheduler.CosineAnnealingLR(opt, settings.steps, eta_min=0.05 * settings.lr_trans)
-    digit_w = torch.as_tensor(settings.digit_weights, dtype=torch.float32)
-    thumb_goal = torch.as_tensor(np.stack([p.thumb_goal for p in placements]), dtype=torch.float32)
-    fingers_goal = torch.as_tensor(np.stack([p.fingers_goal for p in placements]), dtype=torch.float32)
-    w = settings.weights
     for step in range(settings.steps):
         progress = step / max(1, settings.steps - 1)
-        ramp = settings.penetration_ramp ** (progress - 1.0)
-        lead = max(0.0, 1.0 - progress / settings.guide_until)
-        rot = axis_angle_to_matrix(omega) @ rot0
         angles = model.angles(z)
-        out = model.layer(rot, model.pose(angles), None, trans)
-        dist, normal = surface.signed_distance(out.vertices)
-        idx = model.digit_index
-        touch, point, touch_normal = energy.digit_contacts(dist[:, idx], out.vertices[:, idx], normal[:, idx])
-        total = (w["contact"] * energy.contact(touch, digit_w)
-                 + ramp * w["penetration"] * energy.penetration(dist)
-                 + w["wrench"] * energy.wrench_residual(point, touch_normal, energy.engaged(touch), 0.05)
-                 + w["table"] * energy.below_table(out.vertices, table_z)
-                 + w["self"] * energy.self_collision(out.joints21[:, model.keypoints], model.digit_of)
-                 + w["prior"] * energy.pose_prior(angles, model.relaxed)
-                 + lead * w["guide"] * energy.guide(out.vertices[:, model.parts.pads], thumb_goal, fingers_goal))
+        out = model.layer(axis_angle_to_matrix(omega) @ rot0, model.pose(angles), None, trans)
+        total = grasp_energy(model, surface, out, angles, goals, table_z, settings,
+                             ramp=settings.penetration_ramp ** (progress - 1.0),
+                             lead=max(0.0, 1.0 - progress / settings.guide_until))
         opt.zero_grad()
         total.sum().backward()
         opt.step()
@@ -134,4 +138,4 @@ def optimise(model: GraspModel, surface: ObjectSurface, placements: list[Placeme
         rot = (axis_angle_to_matrix(omega) @ rot0).numpy().astype(np.float64)
         return OptimResult(rot=Rotation.from_matrix(rot).as_rotvec(),
                            pose=model.pose(model.angles(z)).numpy().astype(np.float64),
-                           trans=trans.detach().numpy().astype(np.float64), energy=total.detach().numpy())
+                           trans=trans.detach().numpy().astype(np.float64))
