@@ -1,0 +1,158 @@
+"""Reading and writing 3DGS models in the INRIA PLY layout, readable by standard splat viewers.
+
+Layout: binary little-endian float32 properties x y z nx ny nz f_dc_0..2 f_rest_0..(3K-4) opacity
+scale_0..2 rot_0..3 (K = (degree + 1)^2 spherical-harmonic coefficients per channel; f_rest is
+channel-major), then any extra per-Gaussian properties (a face index, say). Opacity is a logit,
+scales are logs, rot is an unnormalised w, x, y, z quaternion; colour = 0.28209479 * SH0 + 0.5.
+Infinite opacity logits, which some real files hold, are clamped to +-OPACITY_LOGIT_LIMIT; NaN
+anywhere, or infinity elsewhere, is refused.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pipeline import atomic
+
+OPACITY_LOGIT_LIMIT = 20.0  # sigmoid(20) = 1 - 2e-9: fully opaque for every practical purpose
+_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2", "ushort": "u2",
+          "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4", "float": "f4", "float32": "f4",
+          "double": "f8", "float64": "f8"}
+_REQUIRED = ["x", "y", "z", "f_dc_0", "f_dc_1", "f_dc_2", "opacity", "scale_0", "scale_1", "scale_2",
+             "rot_0", "rot_1", "rot_2", "rot_3"]
+
+
+class PlyError(ValueError):
+    """A file that is not a readable Gaussian-splat PLY, with the reason."""
+
+
+@dataclass
+class Splats:
+    """Gaussian parameters as stored (activations not applied)."""
+
+    means: np.ndarray  # [N, 3]
+    quats: np.ndarray  # [N, 4] w, x, y, z, unnormalised
+    log_scales: np.ndarray  # [N, 3]
+    opacity_logits: np.ndarray  # [N]
+    sh: np.ndarray  # [N, K, 3] spherical-harmonic coefficients, K = (degree + 1)^2
+    normals: np.ndarray  # [N, 3] (unused by renderers, kept for round trips)
+    extras: dict[str, np.ndarray] = field(default_factory=dict)  # name -> [N] extra properties
+
+    @property
+    def degree(self) -> int:
+        return int(round(np.sqrt(self.sh.shape[1]))) - 1
+
+
+def _header(raw: bytes) -> tuple[str, int, list[tuple[str, str]], int]:
+    end = raw.find(b"end_header\n")
+    if not raw.startswith(b"ply") or end < 0:
+        raise PlyError("not a PLY file (no 'ply' magic or no end_header)")
+    lines = raw[:end].decode("ascii", errors="replace").splitlines()
+    fmt = next((ln.split()[1] for ln in lines if ln.startswith("format ")), "")
+    count, props, in_vertex = 0, [], False
+    for ln in lines:
+        words = ln.split()
+        if words[:1] == ["element"]:
+            in_vertex = words[1] == "vertex"
+            count = int(words[2]) if in_vertex else count
+        elif words[:1] == ["property"] and in_vertex:
+            if words[1] == "list":
+                raise PlyError("vertex element has list properties; not a Gaussian splat PLY")
+            if words[1] not in _TYPES:
+                raise PlyError(f"unknown property type {words[1]!r}")
+            props.append((words[2], _TYPES[words[1]]))
+    return fmt, count, props, end + len(b"end_header\n")
+
+
+def _f_rest_names(names: list[str]) -> list[str]:
+    rest = sorted((n for n in names if re.fullmatch(r"f_rest_\d+", n)), key=lambda n: int(n.split("_")[2]))
+    if [int(n.split("_")[2]) for n in rest] != list(range(len(rest))) or len(rest) % 3:
+        raise PlyError(f"f_rest properties are not f_rest_0..f_rest_{3 * (len(rest) // 3) - 1}")
+    return rest
+
+
+def _known(rest: list[str]) -> set[str]:
+    return set(_REQUIRED) | set(rest) | {"nx", "ny", "nz"}
+
+
+def _checked(data: np.ndarray, path: Path) -> np.ndarray:
+    """Opacities with infinities clamped; raises PlyError on NaN or on infinity elsewhere."""
+    for name in data.dtype.names:
+        col = data[name]
+        if col.dtype.kind == "f" and np.isnan(col).any():
+            raise PlyError(f"{path}: property '{name}' holds {int(np.isnan(col).sum())} NaN values")
+        if col.dtype.kind == "f" and name != "opacity" and np.isinf(col).any():
+            raise PlyError(f"{path}: property '{name}' holds {int(np.isinf(col).sum())} infinite values")
+    return np.clip(data["opacity"].astype(np.float32), -OPACITY_LOGIT_LIMIT, OPACITY_LOGIT_LIMIT)
+
+
+def read_ply(path: Path) -> Splats:
+    """Read an INRIA-layout 3DGS PLY (binary, either endianness); raises PlyError naming the problem."""
+    path = Path(path)
+    raw = path.read_bytes()
+    fmt, count, props, offset = _header(raw)
+    endian = {"binary_little_endian": "<", "binary_big_endian": ">"}.get(fmt)
+    if endian is None:
+        raise PlyError(f"{path}: format {fmt!r} is not supported (binary PLY expected)")
+    names = [n for n, _ in props]
+    missing = [n for n in _REQUIRED if n not in names]
+    if missing:
+        raise PlyError(f"{path}: not a Gaussian splat PLY, missing {missing} (a plain point cloud?)")
+    dtype = np.dtype([(n, endian + t) for n, t in props])
+    if len(raw) - offset < count * dtype.itemsize:
+        raise PlyError(f"{path}: truncated, {len(raw) - offset} bytes of data for {count} Gaussians "
+                       f"of {dtype.itemsize} bytes")
+    data = np.frombuffer(raw, dtype, count, offset)
+    rest = _f_rest_names(names)
+    k = 1 + len(rest) // 3
+    if round(np.sqrt(k)) ** 2 != k:
+        raise PlyError(f"{path}: {len(rest)} f_rest properties do not make a spherical-harmonic degree")
+    sh = np.zeros((count, k, 3), np.float32)
+    for c in range(3):
+        sh[:, 0, c] = data[f"f_dc_{c}"]
+        for j in range(k - 1):
+            sh[:, 1 + j, c] = data[rest[c * (k - 1) + j]]
+
+    def cols(keys: list[str]) -> np.ndarray:
+        return np.stack([data[n].astype(np.float32) for n in keys], axis=1)
+
+    return Splats(means=cols(["x", "y", "z"]), quats=cols([f"rot_{i}" for i in range(4)]),
+                  log_scales=cols([f"scale_{i}" for i in range(3)]), opacity_logits=_checked(data, path), sh=sh,
+                  normals=cols(["nx", "ny", "nz"]) if "nx" in names else np.zeros((count, 3), np.float32),
+                  extras={n: data[n].astype(data[n].dtype.newbyteorder("=")) for n in names
+                          if n not in _known(rest)})
+
+
+_PLY_TYPE = {"f4": "float", "f8": "double", "i4": "int", "u4": "uint", "i2": "short", "u2": "ushort",
+             "i1": "char", "u1": "uchar"}
+
+
+def write_ply(splats: Splats, path: Path) -> None:
+    """Write splats in the INRIA layout (float32), extras after, atomically."""
+    n, k = len(splats.means), splats.sh.shape[1]
+    columns = {"x": splats.means[:, 0], "y": splats.means[:, 1], "z": splats.means[:, 2],
+               "nx": splats.normals[:, 0], "ny": splats.normals[:, 1], "nz": splats.normals[:, 2]}
+    columns.update({f"f_dc_{c}": splats.sh[:, 0, c] for c in range(3)})
+    columns.update({f"f_rest_{c * (k - 1) + j}": splats.sh[:, 1 + j, c] for c in range(3) for j in range(k - 1)})
+    columns["opacity"] = splats.opacity_logits
+    columns.update({f"scale_{i}": splats.log_scales[:, i] for i in range(3)})
+    columns.update({f"rot_{i}": splats.quats[:, i] for i in range(4)})
+    types = {name: "<f4" for name in columns}
+    for name, values in splats.extras.items():
+        types[name] = "<" + np.asarray(values).dtype.str[1:]
+        columns[name] = values
+    dtype = np.dtype([(name, t) for name, t in types.items()])
+    data = np.empty(n, dtype)
+    for name in dtype.names:
+        data[name] = columns[name]
+    header = ["ply", "format binary_little_endian 1.0", f"element vertex {n}"]
+    header += [f"property {_PLY_TYPE[t[1:]]} {name}" for name, t in types.items()]
+    buf = io.BytesIO()
+    buf.write(("\n".join(header + ["end_header"]) + "\n").encode("ascii"))
+    buf.write(data.tobytes())
+    atomic.write_bytes(Path(path), buf.getvalue())

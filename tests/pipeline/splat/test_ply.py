@@ -1,0 +1,87 @@
+import numpy as np
+import pytest
+
+from pipeline.splat.ply import OPACITY_LOGIT_LIMIT, PlyError, Splats, read_ply, write_ply
+
+
+def _splats(n: int = 50, degree: int = 3, extras: bool = True) -> Splats:
+    rng = np.random.default_rng(0)
+    k = (degree + 1) ** 2
+    return Splats(means=rng.normal(size=(n, 3)).astype(np.float32), quats=rng.normal(size=(n, 4)).astype(np.float32),
+                  log_scales=rng.normal(-4, 1, (n, 3)).astype(np.float32),
+                  opacity_logits=rng.normal(size=n).astype(np.float32),
+                  sh=rng.normal(size=(n, k, 3)).astype(np.float32), normals=np.zeros((n, 3), np.float32),
+                  extras={"face_id": np.arange(n, dtype=np.int32)} if extras else {})
+
+
+@pytest.mark.parametrize("degree", [0, 1, 3])
+def test_round_trip_is_bit_exact(tmp_path, degree):
+    s = _splats(degree=degree)
+    write_ply(s, tmp_path / "a.ply")
+    back = read_ply(tmp_path / "a.ply")
+    for name in ("means", "quats", "log_scales", "opacity_logits", "sh", "normals"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(s, name))
+    np.testing.assert_array_equal(back.extras["face_id"], s.extras["face_id"])
+    assert back.degree == degree
+    write_ply(back, tmp_path / "b.ply")
+    assert (tmp_path / "a.ply").read_bytes() == (tmp_path / "b.ply").read_bytes()
+
+
+def test_inria_property_order_and_channel_major_f_rest(tmp_path):
+    s = _splats(n=2, extras=False)
+    write_ply(s, tmp_path / "a.ply")
+    header = (tmp_path / "a.ply").read_bytes().split(b"end_header")[0].decode()
+    names = [line.split()[-1] for line in header.splitlines() if line.startswith("property")]
+    assert names[:9] == ["x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2"]
+    assert names[9:54] == [f"f_rest_{i}" for i in range(45)] and names[54:] == ["opacity", "scale_0", "scale_1",
+                                                                                  "scale_2", "rot_0", "rot_1",
+                                                                                  "rot_2", "rot_3"]
+    raw = np.frombuffer((tmp_path / "a.ply").read_bytes().split(b"end_header\n")[1], "<f4").reshape(2, -1)
+    assert raw[0, 9 + 15] == s.sh[0, 1, 1]  # f_rest_15 is channel 1, first non-DC coefficient
+
+
+def test_unknown_extra_properties_are_kept(tmp_path):
+    s = _splats(n=3, extras=False)
+    s.extras = {"confidence": np.array([0.5, 0.25, 1.0], np.float32), "tag": np.array([1, 2, 3], np.uint8)}
+    write_ply(s, tmp_path / "a.ply")
+    back = read_ply(tmp_path / "a.ply")
+    assert set(back.extras) == {"confidence", "tag"} and back.extras["tag"].tolist() == [1, 2, 3]
+
+
+def test_plain_point_cloud_truncation_and_bad_values_are_refused(tmp_path):
+    cloud = tmp_path / "cloud.ply"
+    cloud.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
+                      b"property float y\nproperty float z\nend_header\n" + np.zeros(3, "<f4").tobytes())
+    with pytest.raises(PlyError, match="plain point cloud"):
+        read_ply(cloud)
+    write_ply(_splats(n=10), tmp_path / "full.ply")
+    raw = (tmp_path / "full.ply").read_bytes()
+    (tmp_path / "cut.ply").write_bytes(raw[:-100])
+    with pytest.raises(PlyError, match="truncated"):
+        read_ply(tmp_path / "cut.ply")
+    bad = _splats(n=4)
+    bad.means[2, 1] = np.nan
+    write_ply(bad, tmp_path / "nan.ply")
+    with pytest.raises(PlyError, match="'y' holds 1 NaN"):
+        read_ply(tmp_path / "nan.ply")
+    (tmp_path / "text.ply").write_bytes(b"ply\nformat ascii 1.0\nelement vertex 0\nend_header\n")
+    with pytest.raises(PlyError, match="binary PLY expected"):
+        read_ply(tmp_path / "text.ply")
+
+
+def test_infinite_opacities_are_clamped(tmp_path):
+    s = _splats(n=3)
+    s.opacity_logits = np.array([np.inf, -np.inf, 0.5], np.float32)
+    write_ply(s, tmp_path / "inf.ply")
+    np.testing.assert_array_equal(read_ply(tmp_path / "inf.ply").opacity_logits,
+                                  [OPACITY_LOGIT_LIMIT, -OPACITY_LOGIT_LIMIT, 0.5])
+
+
+def test_big_endian_files_read(tmp_path):
+    s = _splats(n=5, extras=False)
+    write_ply(s, tmp_path / "le.ply")
+    head, body = (tmp_path / "le.ply").read_bytes().split(b"end_header\n")
+    swapped = np.frombuffer(body, "<f4").astype(">f4").tobytes()
+    (tmp_path / "be.ply").write_bytes(head.replace(b"binary_little_endian", b"binary_big_endian")
+                                      + b"end_header\n" + swapped)
+    np.testing.assert_array_equal(read_ply(tmp_path / "be.ply").means, s.means)
