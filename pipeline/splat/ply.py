@@ -49,8 +49,9 @@ class Splats:
 
 
 def _header(raw: bytes) -> tuple[str, int, list[tuple[str, str]], int]:
-    end = raw.find(b"end_header\n")
-    if not raw.startswith(b"ply") or end < 0:
+    end = raw.find(b"end_header")
+    newline = raw.find(b"\n", end) if end >= 0 else -1
+    if not raw.startswith(b"ply") or newline < 0:
         raise PlyError("not a PLY file (no 'ply' magic or no end_header)")
     lines = raw[:end].decode("ascii", errors="replace").splitlines()
     fmt = next((ln.split()[1] for ln in lines if ln.startswith("format ")), "")
@@ -59,6 +60,8 @@ def _header(raw: bytes) -> tuple[str, int, list[tuple[str, str]], int]:
         words = ln.split()
         if words[:1] == ["element"]:
             in_vertex = words[1] == "vertex"
+            if not in_vertex and not props and int(words[2]) > 0:
+                raise PlyError(f"element '{words[1]}' comes before the vertex element; not a Gaussian splat PLY")
             count = int(words[2]) if in_vertex else count
         elif words[:1] == ["property"] and in_vertex:
             if words[1] == "list":
@@ -66,7 +69,7 @@ def _header(raw: bytes) -> tuple[str, int, list[tuple[str, str]], int]:
             if words[1] not in _TYPES:
                 raise PlyError(f"unknown property type {words[1]!r}")
             props.append((words[2], _TYPES[words[1]]))
-    return fmt, count, props, end + len(b"end_header\n")
+    return fmt, count, props, newline + 1
 
 
 def _f_rest_names(names: list[str]) -> list[str]:

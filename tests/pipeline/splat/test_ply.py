@@ -85,3 +85,12 @@ def test_big_endian_files_read(tmp_path):
     (tmp_path / "be.ply").write_bytes(head.replace(b"binary_little_endian", b"binary_big_endian")
                                       + b"end_header\n" + swapped)
     np.testing.assert_array_equal(read_ply(tmp_path / "be.ply").means, s.means)
+
+
+def test_crlf_headers_and_comments_are_read(tmp_path):
+    s = _splats(n=4, extras=False)
+    write_ply(s, tmp_path / "a.ply")
+    head, body = (tmp_path / "a.ply").read_bytes().split(b"end_header\n")
+    head = head.replace(b"\n", b"\r\n").replace(b"ply\r\n", b"ply\r\ncomment made by another tool\r\n", 1)
+    (tmp_path / "crlf.ply").write_bytes(head + b"end_header\r\n" + body)
+    np.testing.assert_array_equal(read_ply(tmp_path / "crlf.ply").sh, s.sh)
