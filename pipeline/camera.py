@@ -15,8 +15,9 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = np.array([0.0, 0.0, 1.0])) -> np.ndarray:
+def look_at(eye: np.ndarray, target: np.ndarray, up: tuple = (0.0, 0.0, 1.0)) -> np.ndarray:
     """Camera-to-world [4, 4] (OpenCV) at eye looking at target, image 'up' towards up."""
+    up = np.asarray(up, dtype=np.float64)
     forward = _unit(target - eye)
     if abs(forward @ _unit(up)) > 0.999:
         up = np.array([0.0, 1.0, 0.0])

@@ -22,7 +22,7 @@ from pipeline.ingest.dataset import Rejects, display_path
 from pipeline.render.cameras import orbit
 from pipeline.render.hand_views import hand_pose_set, render_hand_views
 from pipeline.render.records import view_row, write_sheet, write_view
-from pipeline.render.renderer import HAND, OBJECT, Frame, Renderer, object_mesh
+from pipeline.render.renderer import HAND, OBJECT, Renderer, object_mesh
 from pipeline.render.skin import skin_colors
 
 log = logging.getLogger("grasplat.render")
