@@ -42,10 +42,7 @@ class GraspObject:
 def load_grasp_object(object_id: str, path: Path) -> GraspObject:
     """Load and check a mesh (metres, centred); raises MeshError with the reason."""
     info = meshes.load_mesh(path, object_id)
-    merged = trimesh.Trimesh(info.vertices, info.faces, process=False)
-    merged.merge_vertices(merge_tex=True, merge_norm=True)
-    loaded = trimesh.load(path, force="mesh", process=False)
-    return GraspObject(object_id, ObjectSurface(merged.vertices, merged.faces), loaded, info.base_color)
+    return GraspObject(object_id, ObjectSurface(info.closed.vertices, info.closed.faces), info.mesh, info.base_color)
 
 
 def _try_row(obj_id: str, t: Try, sequence_file: str, c2w: np.ndarray) -> dict:
@@ -80,12 +77,10 @@ def _hand_points(model: GraspModel, t: Try, count: int = 20000):
 
 
 def _object_points(obj: GraspObject, count: int = 20000):
-    visual = obj.mesh.visual
-    uv = getattr(visual, "uv", None)
-    image = getattr(getattr(visual, "material", None), "image", None)
-    texture = np.asarray(image.convert("RGB")) if (uv is not None and image is not None) else None
+    found = meshes.uv_texture(obj.mesh)
+    uv, texture = (found[0], np.asarray(found[1].convert("RGB"))) if found else (None, None)
     return preview.surface_points(np.asarray(obj.mesh.vertices), np.asarray(obj.mesh.faces), count, 0, obj.color,
-                                  None if texture is None else np.asarray(uv), texture)
+                                  uv, texture)
 
 
 def _framing_camera(points: np.ndarray, approach: np.ndarray, side: bool) -> np.ndarray:

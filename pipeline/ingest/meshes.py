@@ -32,6 +32,8 @@ class MeshInfo:
     base_color: np.ndarray  # [3] sRGB in [0, 1]
     watertight: bool
     sha256: str
+    mesh: trimesh.Trimesh  # as loaded, with its visuals (texture or colours)
+    closed: trimesh.Trimesh  # vertices at equal positions merged across UV seams: the closed surface
 
 
 def fallback_color(object_id: str) -> np.ndarray:
@@ -90,19 +92,27 @@ def _check_geometry(vertices: np.ndarray, faces: np.ndarray) -> None:
         raise MeshError("mesh is degenerate (zero extent along an axis)")
 
 
+def uv_texture(mesh: trimesh.Trimesh) -> tuple[np.ndarray, Image.Image] | None:
+    """(UV per vertex [V, 2], texture image) of a loaded mesh, simple or PBR material; None if untextured."""
+    uv = getattr(mesh.visual, "uv", None)
+    material = getattr(mesh.visual, "material", None)
+    image = getattr(material, "image", None) or getattr(material, "baseColorTexture", None)
+    if uv is None or image is None or len(uv) != len(mesh.vertices):
+        return None
+    return np.asarray(uv, np.float64), image
+
+
 def _appearance(mesh: trimesh.Trimesh, textures: list[Path], texture_colors: list[np.ndarray],
                 object_id: str) -> tuple[bool, np.ndarray]:
     """(textured, base colour [3]) from an MTL texture, an embedded texture, vertex colours or the fallback."""
     uv = getattr(mesh.visual, "uv", None)
-    has_uv = uv is not None and len(uv) == len(mesh.vertices)
     if textures:
-        if not has_uv:
+        if uv is None or len(uv) != len(mesh.vertices):
             raise MeshError(f"texture {textures[0].name} is given but the mesh has no UV coordinates")
         return True, texture_colors[0]
-    material = getattr(mesh.visual, "material", None)
-    image = getattr(material, "image", None) or getattr(material, "baseColorTexture", None)  # simple or PBR
-    if has_uv and image is not None:
-        return True, np.asarray(image.convert("RGB").resize((64, 64)), np.float64).reshape(-1, 3).mean(0) / 255
+    embedded = uv_texture(mesh)
+    if embedded is not None:
+        return True, np.asarray(embedded[1].convert("RGB").resize((64, 64)), np.float64).reshape(-1, 3).mean(0) / 255
     if mesh.visual.kind == "vertex":
         return False, np.asarray(mesh.visual.vertex_colors, np.float64)[:, :3].mean(axis=0) / 255
     return False, fallback_color(object_id)
@@ -121,7 +131,7 @@ def load_mesh(path: Path, object_id: str) -> MeshInfo:
     merged.merge_vertices(merge_tex=True, merge_norm=True)
     return MeshInfo(vertices=vertices, faces=faces, texture_path=textures[0] if textures else None,
                     textured=textured, base_color=color, watertight=bool(merged.is_watertight),
-                    sha256=hashlib.sha256(path.read_bytes()).hexdigest())
+                    sha256=hashlib.sha256(path.read_bytes()).hexdigest(), mesh=mesh, closed=merged)
 
 
 def detect_scale(extents: list[float], units: str) -> float:

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 from pipeline.ingest import graspxl, meshes, ycb
 from pipeline.ingest.dataset import Rejects, display_path
@@ -18,15 +17,6 @@ def _find(root: Path) -> tuple[list[tuple[str, Path]], list]:
         entries, problems = graspxl.find_objects(root)
         return [(e.object_id, e.mesh_path) for e in entries], problems
     return ycb.find_ycb(root)
-
-
-def _texture(mesh: trimesh.Trimesh) -> tuple[np.ndarray | None, np.ndarray | None]:
-    uv = getattr(mesh.visual, "uv", None)
-    material = getattr(mesh.visual, "material", None)
-    image = getattr(material, "image", None) or getattr(material, "baseColorTexture", None)
-    if uv is None or image is None or len(uv) != len(mesh.vertices):
-        return None, None
-    return np.asarray(uv, np.float64), np.asarray(image.convert("RGB"))
 
 
 def import_meshes(mesh_root: Path, units: str, out_root: Path, base: Path, rejects: Rejects,
@@ -48,8 +38,8 @@ def import_meshes(mesh_root: Path, units: str, out_root: Path, base: Path, rejec
     for object_id, path, info in loaded:
         verts = info.vertices * scale
         verts -= (verts.max(axis=0) + verts.min(axis=0)) / 2
-        uv, image = _texture(trimesh.load(path, force="mesh", process=False)) if info.textured else (None, None)
-        mesh = UVMesh(verts, info.faces, uv if uv is not None else np.zeros((len(verts), 2)))
+        found = meshes.uv_texture(info.mesh)
+        uv, image = (found[0], np.asarray(found[1].convert("RGB"))) if found else (np.zeros((len(verts), 2)), None)
         written.append(write_textured_obj(Path(out_root) / "object_dataset" / size_class / object_id, object_id,
-                                          mesh, image))
+                                          UVMesh(verts, info.faces, uv), image))
     return written

@@ -154,7 +154,7 @@ def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dic
     object_id, path = obj["object_id"], base / obj["mesh_path"]
     try:
         info = meshes.load_mesh(path, object_id)
-        mesh = trimesh.load(path, force="mesh", process=False)
+        mesh = info.mesh.copy()
         mesh.apply_scale(obj["scale_to_m"])
         mesh.apply_translation(-np.asarray(obj["center_offset"]))
         renderer.set_mesh(OBJECT, object_mesh(mesh, np.asarray(obj["base_color"])))
