@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import io
 import os
 import tempfile
 from pathlib import Path
+
+import numpy as np
+from PIL import Image
 
 
 def _umask() -> int:
@@ -31,3 +35,15 @@ def write_bytes(path: Path, data: bytes) -> None:
 def write_text(path: Path, text: str) -> None:
     """Write UTF-8 text atomically."""
     write_bytes(path, text.encode("utf-8"))
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    """Deterministic PNG encoding of an image array (uint8 RGB or labels, uint16 depth)."""
+    buf = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(image)).save(buf, format="PNG", optimize=False, compress_level=6)
+    return buf.getvalue()
+
+
+def write_png(path: Path, image: np.ndarray) -> None:
+    """Write an image array as PNG atomically."""
+    write_bytes(path, png_bytes(image))

@@ -6,6 +6,8 @@ import numpy as np
 import trimesh
 from PIL import Image, ImageDraw
 
+from pipeline import atomic
+
 BACKGROUND = 245
 
 
@@ -57,3 +59,8 @@ def contact_sheet(tiles: list[list[np.ndarray]], captions: list[str]) -> Image.I
             sheet.paste(Image.fromarray(tile), (c * size, r * size))
         draw.text((c * size + 3, rows * size + 2), caption, fill=(40, 40, 40))
     return sheet
+
+
+def write_contact_sheet(path, tiles: list[list[np.ndarray]], captions: list[str]) -> None:
+    """contact_sheet(tiles, captions) written as a PNG, atomically."""
+    atomic.write_png(path, np.asarray(contact_sheet(tiles, captions)))

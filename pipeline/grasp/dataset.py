@@ -105,9 +105,7 @@ def write_contact_sheet(path: Path, model: GraspModel, obj: GraspObject, tries: 
                         for side in (False, True)])
         captions.append(f"{t.attempt}: {''.join(c if on else '.' for c, on in zip('TIMRP', t.quality.touching))} "
                         f"{'ok' if t.quality.passed else 'fail'}")
-    buf = io.BytesIO()
-    preview.contact_sheet(columns, captions).save(buf, format="PNG")
-    atomic.write_bytes(path, buf.getvalue())
+    preview.write_contact_sheet(path, columns, captions)
 
 
 def _grasp_one(model: GraspModel, obj: GraspObject, folder: Path, settings: SynthSettings, base: Path,

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 
 from pipeline import atomic
 from pipeline.objects.surfaces import UVMesh
@@ -31,17 +29,10 @@ def mtl_text(texture_name: str) -> str:
             f"Ks 0.000000 0.000000 0.000000\nd 1.000000\nillum 1\nmap_Kd {texture_name}\n")
 
 
-def png_bytes(image: np.ndarray) -> bytes:
-    """Deterministic PNG encoding of an RGB uint8 image [H, W, 3]."""
-    buf = io.BytesIO()
-    Image.fromarray(image).save(buf, format="PNG", optimize=False, compress_level=6)
-    return buf.getvalue()
-
-
 def write_textured_obj(folder: Path, name: str, mesh: UVMesh, image: np.ndarray | None) -> Path:
     """Write <name>.obj, and with an image <name>.mtl and <name>.png, into folder; returns the OBJ path."""
     if image is not None:
-        atomic.write_bytes(folder / f"{name}.png", png_bytes(image))
+        atomic.write_png(folder / f"{name}.png", image)
         atomic.write_text(folder / f"{name}.mtl", mtl_text(f"{name}.png"))
     atomic.write_text(folder / f"{name}.obj", obj_text(mesh, name, textured=image is not None))
     return folder / f"{name}.obj"

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
@@ -13,23 +12,17 @@ from pipeline import atomic
 DEPTH_UNIT_M = 1e-4  # stored depth = round(depth / 0.1 mm); 0 means no surface; max about 6.5 m
 
 
-def _png(array: np.ndarray) -> bytes:
-    buf = io.BytesIO()
-    Image.fromarray(array).save(buf, format="PNG", optimize=False, compress_level=6)
-    return buf.getvalue()
-
-
 def write_rgb(path: Path, rgb: np.ndarray) -> None:
-    atomic.write_bytes(path, _png(np.ascontiguousarray(rgb, dtype=np.uint8)))
+    atomic.write_png(path, rgb.astype(np.uint8, copy=False))
 
 
 def write_depth(path: Path, depth: np.ndarray) -> None:
     """Depth [H, W] in metres as a 16-bit PNG in units of DEPTH_UNIT_M."""
-    atomic.write_bytes(path, _png(np.clip(np.round(depth / DEPTH_UNIT_M), 0, 65535).astype(np.uint16)))
+    atomic.write_png(path, np.clip(np.round(depth / DEPTH_UNIT_M), 0, 65535).astype(np.uint16))
 
 
 def write_labels(path: Path, labels: np.ndarray) -> None:
-    atomic.write_bytes(path, _png(np.ascontiguousarray(labels, dtype=np.uint8)))
+    atomic.write_png(path, labels.astype(np.uint8, copy=False))
 
 
 def read_depth(path: Path) -> np.ndarray:

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
-from pipeline import atomic, preview
+from pipeline import preview
 from pipeline.ingest.dataset import display_path
 from pipeline.render import images
 from pipeline.render.cameras import intrinsics
@@ -42,6 +41,4 @@ def write_sheet(path: Path, rows: list[dict], base: Path, per_kind: int = 4) -> 
     if not picked:
         return
     tiles = [[np.asarray(Image.open(base / r["image_path"]).convert("RGB"))] for r in picked]
-    buf = io.BytesIO()
-    preview.contact_sheet(tiles, [r["kind"] for r in picked]).save(buf, format="PNG")
-    atomic.write_bytes(path, buf.getvalue())
+    preview.write_contact_sheet(path, tiles, [r["kind"] for r in picked])

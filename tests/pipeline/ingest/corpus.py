@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.objects.catalog import generate_object
-from pipeline.objects.export import png_bytes, write_textured_obj
+from pipeline.atomic import png_bytes
+from pipeline.objects.export import write_textured_obj
 from pipeline.objects.surfaces import UVMesh
 
 
