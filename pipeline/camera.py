@@ -29,6 +29,11 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: tuple = (0.0, 0.0, 1.0)) ->
     return c2w
 
 
+def bounding_radius(points: np.ndarray) -> float:
+    """Half the diagonal of the axis-aligned bounding box of points [N, 3]."""
+    return 0.5 * float(np.linalg.norm(np.ptp(points, axis=0)))
+
+
 def distance_for_fov(radius: float, fov_deg: float, fill: float = 0.6) -> float:
     """Camera distance at which a sphere of radius spans fill of the image height."""
     return radius / (fill * np.tan(np.deg2rad(fov_deg) / 2))

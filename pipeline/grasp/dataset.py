@@ -49,7 +49,7 @@ def _try_row(obj_id: str, t: Try, sequence_file: str, c2w: np.ndarray) -> dict:
     q = t.quality
     return {"object_id": obj_id, "attempt": t.attempt, "try_index": t.try_index, "candidate": t.candidate,
             "approach": t.approach, "passed": q.passed, "reason": q.reason,
-            "contacts": "".join(c if on else "." for c, on in zip("TIMRP", q.touching)),
+            "contacts": q.contacts,
             "num_contacts": q.contact_count, "max_penetration": q.max_penetration, "pad_distance": q.pad_distance,
             "opposition": q.opposition, "hand_rot": t.grasp.rot, "hand_pose": t.grasp.pose,
             "hand_trans": t.grasp.trans, "sequence_file": sequence_file, "input_camera": c2w.reshape(16)}
@@ -103,8 +103,7 @@ def write_contact_sheet(path: Path, model: GraspModel, obj: GraspObject, tries: 
         pts = [np.concatenate(x) for x in zip(base, _hand_points(model, t))]
         columns.append([preview.render_points(*pts, _framing_camera(pts[0], t.approach, side), SHEET_TILE, FOV_DEG)
                         for side in (False, True)])
-        captions.append(f"{t.attempt}: {''.join(c if on else '.' for c, on in zip('TIMRP', t.quality.touching))} "
-                        f"{'ok' if t.quality.passed else 'fail'}")
+        captions.append(f"{t.attempt}: {t.quality.contacts} {'ok' if t.quality.passed else 'fail'}")
     preview.write_contact_sheet(path, columns, captions)
 
 
@@ -118,7 +117,7 @@ def _grasp_one(model: GraspModel, obj: GraspObject, folder: Path, settings: Synt
         return [], f"no pinch across the object fits the hand from any of {settings.candidates} approach directions"
     finals = final_tries(tries)
     passing = [t for t in finals if t.quality.passed]
-    radius = 0.5 * float(np.linalg.norm(np.ptp(obj.surface.vertices, axis=0)))
+    radius = camera.bounding_radius(obj.surface.vertices)
     rows, written = [], {}
     for k, t in enumerate(passing, start=1):
         seq = grasp_sequence(obj.object_id, t.grasp, model.open_pose(), model.asset.hands_mean, model.rest_wrist,

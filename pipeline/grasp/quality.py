@@ -33,6 +33,11 @@ class GraspQuality:
     def contact_count(self) -> int:
         return int(sum(self.touching))
 
+    @property
+    def contacts(self) -> str:
+        """The touching digits, thumb to pinky, as 'TIMRP' with '.' for a digit not in contact."""
+        return "".join(name[0].upper() if on else "." for name, on in zip(DIGITS, self.touching))
+
 
 def assess(vertices: np.ndarray, parts: HandParts, surface: ObjectSurface, table_z: float) -> GraspQuality:
     """Quality of a posed hand (vertices [778, 3], object frame) on surface."""
@@ -75,5 +80,4 @@ def antipodal_cos(p: np.ndarray, n_p: np.ndarray, q: np.ndarray, n_q: np.ndarray
 
 def describe(q: GraspQuality) -> str:
     """One line: which digits touch, penetration and the verdict."""
-    digits = "".join(name[0].upper() if t else "." for name, t in zip(DIGITS, q.touching))
-    return f"contacts {digits} pen {q.max_penetration * 1000:.2f} mm: {q.reason}"
+    return f"contacts {q.contacts} pen {q.max_penetration * 1000:.2f} mm: {q.reason}"

@@ -41,10 +41,6 @@ class RenderSettings:
     hand_views: int = 6  # views of each hand pose
 
 
-def object_radius(vertices: np.ndarray) -> float:
-    return 0.5 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
-
-
 def hand_mesh(layer: HandLayer, asset: HandAsset, grasp: dict) -> trimesh.Trimesh:
     """The hand of a grasps-table row, posed in the object's frame."""
     def t(key):
@@ -66,7 +62,7 @@ def input_camera_in_object_frame(grasp: dict, start_rot: np.ndarray, start_trans
 def render_object_views(renderer: Renderer, object_id: str, vertices: np.ndarray, s: RenderSettings, out: Path,
                         base: Path) -> list[dict]:
     """Views of the object alone on a sphere around it (the scene holds the object only)."""
-    radius = camera.distance_for_fov(object_radius(vertices), s.fov_deg, fill=0.8)
+    radius = camera.distance_for_fov(camera.bounding_radius(vertices), s.fov_deg, fill=0.8)
     rows = []
     for k, c2w in enumerate(orbit(np.zeros(3), radius, s.object_views, upper_only=False)):
         view_id = f"{object_id}-object-{k:03d}"
@@ -86,7 +82,7 @@ def render_grasp_views(renderer: Renderer, layer: HandLayer, asset: HandAsset, o
     rows = [view_row(f"{stem}-input", "input", object_id, grasp_id, "train", c2w,
                  write_view(renderer.render(c2w), out, f"{stem}-input", base), s)]
     renderer.set_mesh(HAND, hand_mesh(layer, asset, grasp))
-    radius = camera.distance_for_fov(object_radius(vertices) + 0.1, s.fov_deg, fill=0.9)
+    radius = camera.distance_for_fov(camera.bounding_radius(vertices) + 0.1, s.fov_deg, fill=0.9)
     for k, view in enumerate(orbit(np.zeros(3), radius, s.grasp_views, upper_only=True)):
         view_id = f"{stem}-view-{k:02d}"
         rows.append(view_row(view_id, "grasp", object_id, grasp_id, "train", view,
