@@ -156,13 +156,8 @@ def fixed_list(values: np.ndarray) -> pa.FixedSizeListArray:
 
 
 def rows_to_columns(schema: pa.Schema, rows: list[dict]) -> dict:
-    """Column lists from row dicts; fixed-size list columns become [N, n] float32 arrays."""
-    cols = {}
-    for f in schema:
-        values = [r[f.name] for r in rows]
-        is_vec = pa.types.is_fixed_size_list(f.type)
-        cols[f.name] = np.array(values, np.float32).reshape(len(rows), f.type.list_size) if is_vec else values
-    return cols
+    """Column lists, in schema order, from row dicts (build_table turns vector columns into arrays)."""
+    return {f.name: [r[f.name] for r in rows] for f in schema}
 
 
 def build_table(schema: pa.Schema, columns: dict[str, Any]) -> pa.Table:
@@ -174,7 +169,8 @@ def build_table(schema: pa.Schema, columns: dict[str, Any]) -> pa.Table:
     for field in schema:
         col = columns[field.name]
         if pa.types.is_fixed_size_list(field.type):
-            col = fixed_list(np.asarray(col, dtype=np.float32).reshape(-1, field.type.list_size))
+            values = np.asarray(col, dtype=np.float32)
+            col = fixed_list(values.reshape(len(values), field.type.list_size))
         arrays.append(pa.array(col, type=field.type) if not isinstance(col, pa.Array) else col)
     table = pa.Table.from_arrays(arrays, schema=schema)
     keys = schema.metadata[b"sort_by"].decode().split(",")
