@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 
+from pipeline.hand import HandAsset, load_hand
 from pipeline.params import ParamsError, load_sections
 
 
@@ -19,3 +20,8 @@ def stage_params(name: str, doc: str, argv: list[str] | None, shared: tuple[str,
         return load_sections((name, *shared), args.overrides)
     except ParamsError as exc:
         parser.exit(2, f"error: {exc}\n")
+
+
+def hand_from_params(hand: dict) -> HandAsset:
+    """The hand model the shared 'hand' params group names (the open hand when empty)."""
+    return load_hand(hand["model"] or None, cache=bool(hand["cache_npz"]))

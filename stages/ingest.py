@@ -7,9 +7,9 @@ from collections import Counter
 from pathlib import Path
 
 from pipeline import tables
-from pipeline.hand import HandAssetError, load_hand
+from pipeline.hand import HandAssetError
 from pipeline.ingest.dataset import ingest
-from stages._cli import stage_params
+from stages._cli import hand_from_params, stage_params
 
 log = logging.getLogger("grasplat.ingest")
 
@@ -18,7 +18,7 @@ def main(argv: list[str] | None = None) -> None:
     params = stage_params("ingest", __doc__, argv, shared=("hand",))
     p, hand_p = params["ingest"], params["hand"]
     try:
-        hand = load_hand(hand_p["model"] or None, cache=bool(hand_p["cache_npz"]))
+        hand = hand_from_params(hand_p)
         result = ingest(Path(p["graspxl_root"]) if p["graspxl_root"] else None, p["graspxl_convention"],
                         Path(p["ycb_root"]) if p["ycb_root"] else None, p["ycb_units"], hand,
                         float(p["lift_threshold_m"]), float(p["test_fraction"]), Path.cwd())

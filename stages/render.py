@@ -6,9 +6,9 @@ import logging
 from pathlib import Path
 
 from pipeline import tables
-from pipeline.hand import HandAssetError, load_hand
+from pipeline.hand import HandAssetError
 from pipeline.render.dataset import RenderSettings, render_dataset
-from stages._cli import stage_params
+from stages._cli import hand_from_params, stage_params
 
 log = logging.getLogger("grasplat.render")
 
@@ -18,7 +18,7 @@ def main(argv: list[str] | None = None) -> None:
     p, hand_p = params["render"], params["hand"]
     src, out = Path(p["tables_dir"]), Path(p["out_dir"])
     try:
-        hand = load_hand(hand_p["model"] or None, cache=bool(hand_p["cache_npz"]))
+        hand = hand_from_params(hand_p)
         inputs = {name: tables.read_table(src / f"{name}.parquet") for name in ("objects", "grasps", "sequences")}
     except (FileNotFoundError, HandAssetError) as exc:
         raise SystemExit(f"render failed: {exc}") from None

@@ -9,11 +9,11 @@ from pipeline import tables
 from pipeline.grasp.dataset import synthesize_dataset
 from pipeline.grasp.optimize import GraspModel, GraspSettings
 from pipeline.grasp.synthesize import SynthSettings
-from pipeline.hand import HandAssetError, load_hand
+from pipeline.hand import HandAssetError
 from pipeline.ingest.dataset import Rejects
 from pipeline.objects.catalog import clear_generated, write_catalog, write_marker
 from pipeline.objects.importer import import_meshes
-from stages._cli import stage_params
+from stages._cli import hand_from_params, stage_params
 
 log = logging.getLogger("grasplat.synthesize")
 
@@ -24,7 +24,7 @@ def main(argv: list[str] | None = None) -> None:
     out, report = Path(p["out_dir"]), Path(p["report_dir"])
     rejects = Rejects("synthesize")
     try:
-        hand = load_hand(hand_p["model"] or None, cache=bool(hand_p["cache_npz"]))
+        hand = hand_from_params(hand_p)
         if p["mesh_root"]:
             clear_generated(out)
             import_meshes(Path(p["mesh_root"]), p["mesh_units"], out, Path.cwd(), rejects)
