@@ -3,12 +3,12 @@
 #   bash setup.sh repro   install everything, then run the whole pipeline (dvc repro)
 #   bash setup.sh test    install everything, then run the full test suite
 #   bash setup.sh         install only
-# As root with apt-get, missing system libraries (OSMesa, EGL, GL) are installed first.
+# As root with apt-get, missing system packages (OSMesa, EGL, GL, g++ for the CPU rasteriser) are installed first.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")"
 
 TORCH_SPEC="${GRASPLAT_TORCH:-torch==2.13.0}"   # CPU build; set GRASPLAT_TORCH for another build
-SYSTEM_PACKAGES=(libosmesa6 libegl1 libgl1 libxrender1 libusb-1.0-0)
+SYSTEM_PACKAGES=(libosmesa6 libegl1 libgl1 libxrender1 libusb-1.0-0 g++)
 
 install_system_packages() {
   command -v apt-get >/dev/null 2>&1 || return 0

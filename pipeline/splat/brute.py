@@ -2,11 +2,10 @@
 
 Every pixel is composited against every Gaussian (memory grows as cameras x Gaussians x pixels), so
 it serves as the test oracle (in float64) for faster backends. Semantics follow gsplat's kernels:
-EWA projection with the Jacobian's view-space x/y clamped to 1.3 times the half field of view,
+EWA projection with the Jacobian's view-space x/y clamped 30% beyond the image edges,
 eps2d = 0.3 added to the 2D covariance, pixel centres at +0.5, alpha = min(0.999, o exp(-sigma))
 skipped below 1/255, front-to-back by view depth, and a pixel stops before the Gaussian that would
-take its transmittance to 1e-4 or below. Colours are SH degree 0: 0.28209479 * sh0 + 0.5, clamped
-at 0. Gaussians nearer than near_plane are culled.
+take its transmittance to 1e-4 or below. Gaussians nearer than near_plane are culled.
 """
 
 from __future__ import annotations
@@ -14,7 +13,6 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-SH_C0 = 0.28209479177387814
 ALPHA_MIN, ALPHA_MAX, T_MIN = 1.0 / 255.0, 0.999, 1e-4
 
 
@@ -41,9 +39,9 @@ def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, 
     fx, fy, cx, cy = Ks[:, 0, 0, None], Ks[:, 1, 1, None], Ks[:, 0, 2, None], Ks[:, 1, 2, None]
     tz = cam[..., 2]
     safe_z = torch.where(tz > near_plane, tz, torch.ones_like(tz))
-    lim_x, lim_y = 1.3 * 0.5 * width / fx, 1.3 * 0.5 * height / fy
-    tx = safe_z * torch.clamp(cam[..., 0] / safe_z, -lim_x, lim_x)
-    ty = safe_z * torch.clamp(cam[..., 1] / safe_z, -lim_y, lim_y)
+    tan_x, tan_y = 0.5 * width / fx, 0.5 * height / fy
+    tx = safe_z * torch.clamp(cam[..., 0] / safe_z, -(cx / fx + 0.3 * tan_x), (width - cx) / fx + 0.3 * tan_x)
+    ty = safe_z * torch.clamp(cam[..., 1] / safe_z, -(cy / fy + 0.3 * tan_y), (height - cy) / fy + 0.3 * tan_y)
     zero = torch.zeros_like(tz)
     jac = torch.stack([fx / safe_z, zero, -fx * tx / safe_z**2, zero, fy / safe_z, -fy * ty / safe_z**2],
                       -1).reshape(*tz.shape, 2, 3)
@@ -58,12 +56,12 @@ def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, 
 
 def rasterize(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor, valid: Tensor,
               width: int, height: int, background: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor]:
-    """RGB [C, H, W, 3], alpha [C, H, W, 1] and expected depth [C, H, W, 1] by dense compositing.
+    """Features [C, H, W, D], alpha [C, H, W, 1] and expected depth [C, H, W, 1] by dense compositing.
 
-    colors: Tensor,  # [C, N, 3] or [N, 3]
+    colors: Tensor,  # [C, N, D] or [N, D], RGB or any features
     opacities: Tensor,  # [N] in [0, 1]
     """
-    order = torch.argsort(depths.detach(), dim=-1)  # front to back, per camera
+    order = torch.argsort(depths.detach(), dim=-1, stable=True)  # front to back, per camera
     take = lambda t: torch.gather(t, 1, order.reshape(*order.shape, *[1] * (t.dim() - 2)).expand_as(t))  # noqa
     colors = colors.expand(depths.shape[0], *colors.shape[-2:]) if colors.dim() == 2 else colors
     means2d, conics, colors, depths = take(means2d), take(conics), take(colors), take(depths)
@@ -83,9 +81,5 @@ def rasterize(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor
     if background is not None:
         rgb = rgb + (1 - acc) * background
     shape = (depths.shape[0], height, width)
-    return rgb.reshape(*shape, 3), acc.reshape(*shape, 1), (depth / acc.clamp_min(1e-10)).reshape(*shape, 1)
+    return rgb.reshape(*shape, -1), acc.reshape(*shape, 1), (depth / acc.clamp_min(1e-10)).reshape(*shape, 1)
 
-
-def sh0_colors(sh0: Tensor) -> Tensor:  # [N, 3] -> [N, 3]
-    """Colours of degree-0 spherical harmonics, as gsplat evaluates them."""
-    return torch.clamp_min(SH_C0 * sh0 + 0.5, 0.0)

@@ -1,9 +1,11 @@
-"""The pure-torch tiled 3DGS rasteriser: the same semantics as brute.py, memory bounded per tile.
+"""The pure-torch tiled 3DGS compositor: the test oracle for the fast backends, memory bounded per tile.
 
-Each Gaussian is binned into the 16 x 16 pixel tiles its opacity-aware screen radius touches (as
-gsplat does: the extent where o * exp(-sigma) reaches 1/255, at most 3 sigma of the wider axis);
-every tile composites only its own Gaussians, so memory is tiles x (Gaussians per tile x pixels
-per tile) rather than Gaussians x pixels. Differentiable through autograd.
+Each Gaussian is binned into the 16 x 16 pixel tiles its screen rectangle touches, as gsplat 1.5.3
+does: half-widths ceil(k sqrt(cov_xx)) and ceil(k sqrt(cov_yy)) with k = min(3.33, sqrt(2 ln(255 o))),
+so alpha is under 1/255 outside the rectangle unless k is capped; Gaussians with o < 1/255 or whose
+rectangle misses the image are culled. Every tile composites only its own Gaussians with brute.py's
+dense compositing, so memory is tiles x (Gaussians per tile x pixels per tile), not Gaussians x
+pixels. Differentiable through autograd.
 """
 
 from __future__ import annotations
@@ -13,52 +15,69 @@ import math
 import torch
 from torch import Tensor
 
-from pipeline.splat.brute import ALPHA_MIN, project, rasterize
+from pipeline.splat.brute import ALPHA_MIN, rasterize
 
 TILE = 16
+EXTEND = 3.33
 
 
-def screen_radii(conics: Tensor, opacities: Tensor, valid: Tensor) -> Tensor:  # -> [C, N] pixels, 0 if culled
-    """Pixel radius beyond which a Gaussian's alpha is under 1/255 (and beyond 3 sigma)."""
+def screen_radii(means2d: Tensor, conics: Tensor, opacities: Tensor, valid: Tensor, width: int,
+                 height: int) -> Tensor:  # -> [C, N, 2] pixels, 0 if culled
+    """gsplat's opacity-aware per-axis pixel radii, zero for Gaussians culled or off the image."""
     a, b, c = conics.detach().unbind(-1)
     det = a * c - b * b
-    cov_a, cov_b, cov_c = c / det, -b / det, a / det  # back to the 2D covariance
-    mid = 0.5 * (cov_a + cov_c)
-    largest = mid + torch.sqrt(torch.clamp(mid * mid - (cov_a * cov_c - cov_b * cov_b), min=0.1))
-    extent = torch.sqrt(2 * torch.log(torch.clamp(opacities.detach() / ALPHA_MIN, min=1.0)))
-    radius = torch.ceil(torch.minimum(extent, torch.tensor(3.0, dtype=conics.dtype)) * torch.sqrt(largest))
-    return torch.where(valid & (opacities.detach() >= ALPHA_MIN), radius, torch.zeros_like(radius))
+    opac = opacities.detach().expand_as(a)
+    extend = torch.sqrt(2 * torch.log(torch.clamp(opac / ALPHA_MIN, min=1.0))).clamp(max=EXTEND)
+    radii = torch.ceil(extend[..., None] * torch.sqrt(torch.stack([c / det, a / det], -1)))
+    centre = means2d.detach()
+    inside = ((centre[..., 0] + radii[..., 0] > 0) & (centre[..., 0] - radii[..., 0] < width)
+              & (centre[..., 1] + radii[..., 1] > 0) & (centre[..., 1] - radii[..., 1] < height))
+    keep = valid & (opac >= ALPHA_MIN) & inside & (radii > 0).all(-1)
+    return torch.where(keep[..., None], radii, torch.zeros_like(radii))
 
 
-def render(means: Tensor, quats: Tensor, log_scales: Tensor, opacities: Tensor, colors: Tensor, viewmats: Tensor,
-           Ks: Tensor, width: int, height: int, background: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor]:
-    """RGB [C, H, W, 3], alpha [C, H, W, 1], expected depth [C, H, W, 1] (opacities in [0, 1], colors [N, 3])."""
-    means2d, conics, depths, valid = project(means, quats, log_scales, viewmats, Ks, width, height)
-    radii = screen_radii(conics, opacities, valid)
-    out_rgb, out_alpha, out_depth = [], [], []
-    for cam in range(viewmats.shape[0]):
-        rgb = torch.zeros(height, width, 3, dtype=means.dtype)
-        alpha = torch.zeros(height, width, 1, dtype=means.dtype)
-        depth = torch.zeros(height, width, 1, dtype=means.dtype)
+def composite(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor, radii: Tensor,
+              width: int, height: int) -> tuple[Tensor, Tensor]:
+    """Features [C, H, W, D] and alpha [C, H, W, 1], tile by tile, without background.
+
+    means2d: Tensor,  # [C, N, 2]
+    conics: Tensor,  # [C, N, 3]
+    colors: Tensor,  # [C, N, D]
+    opacities: Tensor,  # [N] in [0, 1]
+    depths: Tensor,  # [C, N]
+    radii: Tensor,  # [C, N, 2] from screen_radii
+    """
+    out, out_alpha = [], []
+    for cam in range(means2d.shape[0]):
+        feats = torch.zeros(height, width, colors.shape[-1], dtype=means2d.dtype)
+        alpha = torch.zeros(height, width, 1, dtype=means2d.dtype)
         centre, r = means2d[cam].detach(), radii[cam]
         for ty in range(math.ceil(height / TILE)):
             for tx in range(math.ceil(width / TILE)):
                 x0, y0 = tx * TILE, ty * TILE
-                x1, y1 = min(width, x0 + TILE), min(height, y0 + TILE)
-                hit = ((r > 0) & (centre[:, 0] + r > x0) & (centre[:, 0] - r < x1)
-                       & (centre[:, 1] + r > y0) & (centre[:, 1] - r < y1)).nonzero().squeeze(1)
+                hit = ((r[:, 0] > 0) & (torch.floor((centre[:, 0] - r[:, 0]) / TILE) <= tx)
+                       & (torch.ceil((centre[:, 0] + r[:, 0]) / TILE) > tx)
+                       & (torch.floor((centre[:, 1] - r[:, 1]) / TILE) <= ty)
+                       & (torch.ceil((centre[:, 1] + r[:, 1]) / TILE) > ty)).nonzero().squeeze(1)
                 if len(hit) == 0:
                     continue
-                shift = torch.tensor([x0, y0], dtype=means.dtype)
-                tile = rasterize((means2d[cam, hit] - shift)[None], conics[cam, hit][None], colors[hit],
-                                 opacities[hit], depths[cam, hit][None], valid[cam, hit][None], x1 - x0, y1 - y0)
-                rgb = _paste(rgb, tile[0][0], y0, x0)
-                alpha = _paste(alpha, tile[1][0], y0, x0)
-                depth = _paste(depth, tile[2][0], y0, x0)
-        if background is not None:
-            rgb = rgb + (1 - alpha) * background
-        out_rgb.append(rgb), out_alpha.append(alpha), out_depth.append(depth)
-    return torch.stack(out_rgb), torch.stack(out_alpha), torch.stack(out_depth)
+                shift = torch.tensor([x0, y0], dtype=means2d.dtype)
+                x1, y1 = min(width, x0 + TILE), min(height, y0 + TILE)
+                tile = _tile(means2d[cam, hit] - shift, conics[cam, hit], colors[cam, hit], opacities[hit],
+                             depths[cam, hit], x1 - x0, y1 - y0)
+                feats = _paste(feats, tile[0], y0, x0)
+                alpha = _paste(alpha, tile[1], y0, x0)
+        out.append(feats), out_alpha.append(alpha)
+    return torch.stack(out), torch.stack(out_alpha)
+
+
+def _tile(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor, width: int,
+          height: int) -> tuple[Tensor, Tensor]:
+    """One tile's features [h, w, D] and alpha [h, w, 1] by dense compositing."""
+    valid = torch.ones_like(depths, dtype=torch.bool)[None]
+    feats, alpha, _ = rasterize(means2d[None], conics[None], colors[None], opacities, depths[None], valid, width,
+                                height)
+    return feats[0], alpha[0]
 
 
 def _paste(canvas: Tensor, patch: Tensor, y0: int, x0: int) -> Tensor:

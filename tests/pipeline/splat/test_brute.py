@@ -1,7 +1,7 @@
 import numpy as np
 import torch
 
-from pipeline.splat.brute import project, rasterize, sh0_colors
+from pipeline.splat.brute import project, rasterize
 
 
 def _camera(width=16, height=12, f=20.0):
@@ -65,7 +65,3 @@ def test_gradients_match_finite_differences():
 
     assert torch.autograd.gradcheck(loss, inputs, eps=1e-6, atol=1e-5)
 
-
-def test_sh0_colours():
-    assert torch.allclose(sh0_colors(torch.zeros(1, 3)), torch.full((1, 3), 0.5))
-    assert torch.all(sh0_colors(torch.full((1, 3), -10.0)) == 0)

@@ -1,0 +1,70 @@
+"""The C++ CPU compositor: built on first use by torch's extension builder, cached, wrapped for autograd.
+
+The source (csrc/rasterize.cpp) is compiled with g++ and OpenMP through ninja the first time it is
+needed and cached under $TORCH_EXTENSIONS_DIR (default ~/.cache/torch_extensions); torch rebuilds it
+when the source changes. It registers torch ops under torch.ops.grasplat_splat.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from pathlib import Path
+
+import torch
+from torch import Tensor
+
+SOURCE = Path(__file__).parent / "csrc" / "rasterize.cpp"
+
+
+class KernelUnavailable(RuntimeError):
+    """The C++ kernel could not be built here (no compiler, no ninja), with the reason."""
+
+
+@functools.cache
+def load_kernel() -> None:
+    """Build (once per source version) and load the kernel's torch ops."""
+    try:
+        import ninja  # the pip package ships the binary; torch looks for it on PATH
+
+        os.environ["PATH"] = ninja.BIN_DIR + os.pathsep + os.environ.get("PATH", "")
+        from torch.utils import cpp_extension
+
+        cpp_extension.load(name="grasplat_splat_cpu", sources=[str(SOURCE)], extra_cflags=["-O3", "-fopenmp"],
+                           extra_ldflags=["-fopenmp"], is_python_module=False, verbose=False)
+    except (ImportError, OSError, RuntimeError) as err:
+        raise KernelUnavailable(f"cannot build {SOURCE.name} (needs g++ and the ninja package): {err}") from err
+
+
+class _Composite(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor,
+                radii: Tensor, width: int, height: int) -> tuple[Tensor, Tensor]:
+        out, alpha, last, offsets, ids = torch.ops.grasplat_splat.rasterize_fwd(
+            means2d, conics, colors, opacities, depths, radii, width, height)
+        ctx.save_for_backward(means2d, conics, colors, opacities, offsets, ids, alpha, last)
+        return out, alpha
+
+    @staticmethod
+    def backward(ctx, v_out: Tensor, v_alpha: Tensor):
+        grads = torch.ops.grasplat_splat.rasterize_bwd(*ctx.saved_tensors, v_out.contiguous(), v_alpha.contiguous())
+        return (*grads, None, None, None, None)
+
+
+def composite(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor, radii: Tensor,
+              width: int, height: int) -> tuple[Tensor, Tensor]:
+    """Features [C, H, W, D] and alpha [C, H, W, 1] with the C++ kernel (reference.composite's contract).
+
+    means2d: Tensor,  # [C, N, 2]
+    conics: Tensor,  # [C, N, 3]
+    colors: Tensor,  # [C, N, D]
+    opacities: Tensor,  # [N] in [0, 1]
+    depths: Tensor,  # [C, N]
+    radii: Tensor,  # [C, N, 2] from reference.screen_radii
+    """
+    load_kernel()
+    cams, dtype = means2d.shape[0], means2d.dtype
+    out, alpha = _Composite.apply(means2d.contiguous(), conics.contiguous(), colors.contiguous(),
+                                  opacities.expand(cams, -1).contiguous(), depths.detach().contiguous(),
+                                  radii.to(dtype).contiguous(), width, height)
+    return out, alpha[..., None]

@@ -1,0 +1,296 @@
+// Tile-based 3DGS compositing on the CPU with gsplat 1.5.3's semantics: forward and analytic backward.
+//
+// Inputs are projected Gaussians per camera (screen means, conics, per-camera features, opacities,
+// depths and screen radii, radius 0 meaning culled). Each Gaussian is binned into the 16 x 16 tiles
+// its radius touches; each tile's list is sorted front to back by depth; pixels composite their
+// tile's list with alpha = min(0.999, o exp(-sigma)), skip alpha < 1/255 and stop before the
+// transmittance would reach 1e-4. The backward pass walks each pixel's list back to front,
+// recovering the transmittance by division as gsplat does. Gradients are written per tile and
+// Gaussian (no races, deterministic) and summed per Gaussian afterwards.
+#include <ATen/Dispatch.h>
+#include <ATen/Parallel.h>
+#include <ATen/core/Tensor.h>
+#include <ATen/ops/empty.h>
+#include <ATen/ops/zeros.h>
+#include <ATen/ops/zeros_like.h>
+#include <torch/library.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <tuple>
+#include <vector>
+
+namespace {
+
+constexpr int64_t TILE = 16;
+constexpr double ALPHA_MIN = 1.0 / 255.0;
+constexpr double ALPHA_MAX = 0.999;
+constexpr double T_MIN = 1e-4;
+
+struct Grid {
+  int64_t cams, tiles_x, tiles_y;
+  int64_t tiles() const { return tiles_x * tiles_y; }
+};
+
+// The tiles [lo, hi) that a Gaussian at centre +- r touches along one axis, as gsplat's isect_tiles.
+inline std::pair<int64_t, int64_t> tile_span(double centre, double r, int64_t tiles) {
+  const double lo = std::floor((centre - r) / TILE), hi = std::ceil((centre + r) / TILE);
+  if (!(lo < hi)) return {0, 0};  // also catches NaN
+  return {(int64_t)std::clamp(lo, 0.0, (double)tiles), (int64_t)std::clamp(hi, 0.0, (double)tiles)};
+}
+
+// Per-(camera, tile) offsets [C * tiles + 1] and Gaussian ids sorted by depth within each tile;
+// radii [C, N, 2] are gsplat's per-axis pixel radii, 0 for culled Gaussians.
+template <typename T>
+std::tuple<at::Tensor, at::Tensor> bin(const at::Tensor& means2d, const at::Tensor& radii, const at::Tensor& depths,
+                                       const Grid& g) {
+  const int64_t N = means2d.size(1);
+  auto m = means2d.accessor<T, 3>();
+  auto rad = radii.accessor<T, 3>();
+  auto dep = depths.accessor<T, 2>();
+  std::vector<std::vector<int32_t>> lists(g.cams * g.tiles());
+  at::parallel_for(0, g.cams, 1, [&](int64_t c0, int64_t c1) {
+    for (int64_t c = c0; c < c1; ++c) {
+      for (int64_t n = 0; n < N; ++n) {
+        const T rx = rad[c][n][0], ry = rad[c][n][1];
+        if (!(rx > 0 && ry > 0)) continue;
+        auto [tx0, tx1] = tile_span(m[c][n][0], rx, g.tiles_x);
+        auto [ty0, ty1] = tile_span(m[c][n][1], ry, g.tiles_y);
+        for (int64_t ty = ty0; ty < ty1; ++ty)
+          for (int64_t tx = tx0; tx < tx1; ++tx) lists[c * g.tiles() + ty * g.tiles_x + tx].push_back((int32_t)n);
+      }
+    }
+  });
+  at::Tensor offsets = at::empty({g.cams * g.tiles() + 1}, at::kLong);
+  auto off = offsets.accessor<int64_t, 1>();
+  off[0] = 0;
+  for (size_t i = 0; i < lists.size(); ++i) off[i + 1] = off[i] + (int64_t)lists[i].size();
+  at::Tensor ids = at::empty({off[lists.size()]}, at::kInt);
+  int32_t* id_ptr = ids.data_ptr<int32_t>();
+  at::parallel_for(0, (int64_t)lists.size(), 1, [&](int64_t i0, int64_t i1) {
+    for (int64_t i = i0; i < i1; ++i) {
+      const int64_t c = i / g.tiles();
+      auto& list = lists[i];
+      std::stable_sort(list.begin(), list.end(), [&](int32_t a, int32_t b) { return dep[c][a] < dep[c][b]; });
+      std::copy(list.begin(), list.end(), id_ptr + off[i]);
+    }
+  });
+  return {offsets, ids};
+}
+
+// One tile's Gaussians gathered contiguously: x, y, conic a, b, c, opacity, the largest sigma whose
+// alpha can reach 1/255 (ln(255 o), padded so rounding never skips a kept pair), then D features.
+constexpr int64_t HEAD = 7;
+template <typename T>
+std::vector<T> gather_tile(const T* m, const T* con, const T* col, const T* op, const int32_t* ids, int64_t count,
+                           int64_t D) {
+  const int64_t S = HEAD + D;
+  std::vector<T> buf(count * S);
+  for (int64_t k = 0; k < count; ++k) {
+    const int64_t n = ids[k];
+    T* b = buf.data() + k * S;
+    b[0] = m[2 * n], b[1] = m[2 * n + 1];
+    b[2] = con[3 * n], b[3] = con[3 * n + 1], b[4] = con[3 * n + 2];
+    b[5] = op[n];
+    b[6] = std::log(op[n] / T(ALPHA_MIN)) + T(1e-3);
+    for (int64_t d = 0; d < D; ++d) b[HEAD + d] = col[D * n + d];
+  }
+  return buf;
+}
+
+template <typename T>
+inline T sigma_at(const T* b, T px, T py, T& dx, T& dy) {
+  dx = px - b[0], dy = py - b[1];
+  return T(0.5) * (b[2] * dx * dx + b[4] * dy * dy) + b[3] * dx * dy;
+}
+
+template <typename T>
+void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors,
+                   const at::Tensor& opacities, const at::Tensor& offsets, const at::Tensor& ids, const Grid& g,
+                   int64_t width, int64_t height, at::Tensor& out, at::Tensor& alpha, at::Tensor& last) {
+  const int64_t N = means2d.size(1), D = colors.size(2), S = HEAD + D;
+  const T* m = means2d.data_ptr<T>();
+  const T* con = conics.data_ptr<T>();
+  const T* col = colors.data_ptr<T>();
+  const T* op = opacities.data_ptr<T>();
+  const int64_t* off = offsets.data_ptr<int64_t>();
+  const int32_t* id = ids.data_ptr<int32_t>();
+  T* o = out.data_ptr<T>();
+  T* a = alpha.data_ptr<T>();
+  int32_t* l = last.data_ptr<int32_t>();
+  at::parallel_for(0, g.cams * g.tiles(), 1, [&](int64_t i0, int64_t i1) {
+    std::vector<T> acc(D);
+    for (int64_t i = i0; i < i1; ++i) {
+      const int64_t c = i / g.tiles(), t = i % g.tiles();
+      const int64_t x0 = (t % g.tiles_x) * TILE, y0 = (t / g.tiles_x) * TILE;
+      const int64_t start = off[i], count = off[i + 1] - off[i];
+      auto buf = gather_tile<T>(m + c * N * 2, con + c * N * 3, col + c * N * D, op + c * N, id + start, count, D);
+      for (int64_t y = y0; y < std::min(height, y0 + TILE); ++y) {
+        for (int64_t x = x0; x < std::min(width, x0 + TILE); ++x) {
+          const T px = x + T(0.5), py = y + T(0.5);
+          T trans = 1;
+          int32_t last_k = -1;
+          std::fill(acc.begin(), acc.end(), T(0));
+          for (int64_t k = 0; k < count; ++k) {
+            const T* b = buf.data() + k * S;
+            T dx, dy;
+            const T sigma = sigma_at(b, px, py, dx, dy);
+            if (sigma < 0 || sigma > b[6]) continue;
+            const T al = std::min(T(ALPHA_MAX), b[5] * std::exp(-sigma));
+            if (al < T(ALPHA_MIN)) continue;
+            const T next = trans * (1 - al);
+            if (next <= T(T_MIN)) break;
+            for (int64_t d = 0; d < D; ++d) acc[d] += b[HEAD + d] * al * trans;
+            trans = next;
+            last_k = (int32_t)k;
+          }
+          const int64_t p = (c * height + y) * width + x;
+          for (int64_t d = 0; d < D; ++d) o[p * D + d] = acc[d];
+          a[p] = 1 - trans;
+          l[p] = last_k;
+        }
+      }
+    }
+  });
+}
+
+// Gradients of one tile into its slots: per listed Gaussian, mean (2), conic (3), opacity (1), features (D).
+template <typename T>
+void backward_tile(const std::vector<T>& buf, int64_t count, int64_t D, int64_t x0, int64_t y0, int64_t width,
+                   int64_t height, int64_t c, const T* alpha, const int32_t* last, const T* v_out,
+                   const T* v_alpha, T* slots) {
+  const int64_t S = HEAD + D, G = 6 + D;
+  std::vector<T> behind(D);
+  for (int64_t y = y0; y < std::min(height, y0 + TILE); ++y) {
+    for (int64_t x = x0; x < std::min(width, x0 + TILE); ++x) {
+      const int64_t p = (c * height + y) * width + x;
+      const T px = x + T(0.5), py = y + T(0.5), t_final = 1 - alpha[p];
+      T trans = t_final;
+      std::fill(behind.begin(), behind.end(), T(0));
+      for (int64_t k = last[p]; k >= 0; --k) {
+        const T* b = buf.data() + k * S;
+        T dx, dy;
+        const T sigma = sigma_at(b, px, py, dx, dy);
+        if (sigma < 0 || sigma > b[6]) continue;
+        const T vis = std::exp(-sigma), raw = b[5] * vis;
+        const T al = std::min(T(ALPHA_MAX), raw);
+        if (al < T(ALPHA_MIN)) continue;
+        const T ra = 1 / (1 - al);
+        trans *= ra;
+        const T fac = al * trans;
+        T* s = slots + k * G;
+        T v_al = t_final * ra * v_alpha[p];
+        for (int64_t d = 0; d < D; ++d) {
+          const T g = v_out[p * D + d];
+          s[6 + d] += fac * g;
+          v_al += (b[HEAD + d] * trans - behind[d] * ra) * g;
+          behind[d] += b[HEAD + d] * fac;
+        }
+        if (raw <= T(ALPHA_MAX)) {
+          const T v_sigma = -raw * v_al;
+          s[0] -= v_sigma * (b[2] * dx + b[3] * dy);
+          s[1] -= v_sigma * (b[3] * dx + b[4] * dy);
+          s[2] += T(0.5) * v_sigma * dx * dx;
+          s[3] += v_sigma * dx * dy;
+          s[4] += T(0.5) * v_sigma * dy * dy;
+          s[5] += vis * v_al;
+        }
+      }
+    }
+  }
+}
+
+void check_inputs(const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors,
+                  const at::Tensor& opacities) {
+  TORCH_CHECK(means2d.dim() == 3 && means2d.size(2) == 2, "means2d must be [C, N, 2]");
+  const auto C = means2d.size(0), N = means2d.size(1);
+  TORCH_CHECK(conics.sizes() == at::IntArrayRef({C, N, 3}), "conics must be [C, N, 3]");
+  TORCH_CHECK(colors.dim() == 3 && colors.size(0) == C && colors.size(1) == N, "colors must be [C, N, D]");
+  TORCH_CHECK(opacities.sizes() == at::IntArrayRef({C, N}), "opacities must be [C, N]");
+  for (const auto* t : {&means2d, &conics, &colors, &opacities}) {
+    TORCH_CHECK(t->device().is_cpu() && t->is_contiguous(), "inputs must be contiguous CPU tensors");
+    TORCH_CHECK(t->scalar_type() == means2d.scalar_type(), "inputs must share one floating dtype");
+  }
+}
+
+std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_fwd(
+    const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors, const at::Tensor& opacities,
+    const at::Tensor& depths, const at::Tensor& radii, int64_t width, int64_t height) {
+  check_inputs(means2d, conics, colors, opacities);
+  TORCH_CHECK(width > 0 && height > 0, "image size must be positive");
+  const Grid g{means2d.size(0), (width + TILE - 1) / TILE, (height + TILE - 1) / TILE};
+  const auto opts = means2d.options();
+  at::Tensor out = at::zeros({g.cams, height, width, colors.size(2)}, opts);
+  at::Tensor alpha = at::zeros({g.cams, height, width}, opts);
+  at::Tensor last = at::empty({g.cams, height, width}, at::kInt);
+  at::Tensor offsets, ids;
+  AT_DISPATCH_FLOATING_TYPES(means2d.scalar_type(), "rasterize_fwd", [&] {
+    std::tie(offsets, ids) = bin<scalar_t>(means2d, radii.contiguous().to(means2d.scalar_type()),
+                                           depths.contiguous(), g);
+    forward_tiles<scalar_t>(means2d, conics, colors, opacities, offsets, ids, g, width, height, out, alpha, last);
+  });
+  return {out, alpha, last, offsets, ids};
+}
+
+std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_bwd(
+    const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors, const at::Tensor& opacities,
+    const at::Tensor& offsets, const at::Tensor& ids, const at::Tensor& alpha, const at::Tensor& last,
+    const at::Tensor& v_out, const at::Tensor& v_alpha) {
+  check_inputs(means2d, conics, colors, opacities);
+  const int64_t C = means2d.size(0), N = means2d.size(1), D = colors.size(2), G = 6 + D;
+  const int64_t height = alpha.size(1), width = alpha.size(2);
+  const Grid g{C, (width + TILE - 1) / TILE, (height + TILE - 1) / TILE};
+  at::Tensor v_means = at::zeros_like(means2d), v_conics = at::zeros_like(conics);
+  at::Tensor v_colors = at::zeros_like(colors), v_opac = at::zeros_like(opacities);
+  AT_DISPATCH_FLOATING_TYPES(means2d.scalar_type(), "rasterize_bwd", [&] {
+    using T = scalar_t;
+    const int64_t* off = offsets.data_ptr<int64_t>();
+    const int32_t* id = ids.data_ptr<int32_t>();
+    const at::Tensor vo = v_out.contiguous(), va = v_alpha.contiguous();
+    std::vector<T> slots(ids.numel() * G, T(0));
+    at::parallel_for(0, g.cams * g.tiles(), 1, [&](int64_t i0, int64_t i1) {
+      for (int64_t i = i0; i < i1; ++i) {
+        const int64_t c = i / g.tiles(), t = i % g.tiles(), count = off[i + 1] - off[i];
+        if (count == 0) continue;
+        auto buf = gather_tile<T>(means2d.data_ptr<T>() + c * N * 2, conics.data_ptr<T>() + c * N * 3,
+                                  colors.data_ptr<T>() + c * N * D, opacities.data_ptr<T>() + c * N, id + off[i],
+                                  count, D);
+        backward_tile<T>(buf, count, D, (t % g.tiles_x) * TILE, (t / g.tiles_x) * TILE, width, height, c,
+                         alpha.data_ptr<T>(), last.data_ptr<int32_t>(), vo.data_ptr<T>(), va.data_ptr<T>(),
+                         slots.data() + off[i] * G);
+      }
+    });
+    T* vm = v_means.data_ptr<T>();
+    T* vc = v_conics.data_ptr<T>();
+    T* vf = v_colors.data_ptr<T>();
+    T* vp = v_opac.data_ptr<T>();
+    at::parallel_for(0, C, 1, [&](int64_t c0, int64_t c1) {
+      for (int64_t c = c0; c < c1; ++c) {
+        for (int64_t k = off[c * g.tiles()]; k < off[(c + 1) * g.tiles()]; ++k) {
+          const int64_t n = c * N + id[k];
+          const T* s = slots.data() + k * G;
+          vm[2 * n] += s[0], vm[2 * n + 1] += s[1];
+          vc[3 * n] += s[2], vc[3 * n + 1] += s[3], vc[3 * n + 2] += s[4];
+          vp[n] += s[5];
+          for (int64_t d = 0; d < D; ++d) vf[D * n + d] += s[6 + d];
+        }
+      }
+    });
+  });
+  return {v_means, v_conics, v_colors, v_opac};
+}
+
+}  // namespace
+
+TORCH_LIBRARY(grasplat_splat, m) {
+  m.def("rasterize_fwd(Tensor means2d, Tensor conics, Tensor colors, Tensor opacities, Tensor depths, "
+        "Tensor radii, int width, int height) -> (Tensor, Tensor, Tensor, Tensor, Tensor)");
+  m.def("rasterize_bwd(Tensor means2d, Tensor conics, Tensor colors, Tensor opacities, Tensor offsets, "
+        "Tensor ids, Tensor alpha, Tensor last, Tensor v_out, Tensor v_alpha) -> (Tensor, Tensor, Tensor, Tensor)");
+}
+
+TORCH_LIBRARY_IMPL(grasplat_splat, CPU, m) {
+  m.impl("rasterize_fwd", &rasterize_fwd);
+  m.impl("rasterize_bwd", &rasterize_bwd);
+}

@@ -1,0 +1,76 @@
+import pytest
+import torch
+
+from pipeline.splat.render import render
+from tests.pipeline.splat.scenes import cameras, scene
+
+
+def _outputs(params, views, Ks, width, height, backend):
+    params = [t.clone().requires_grad_() for t in params]
+    bg = torch.tensor([0.1, 0.2, 0.3], dtype=params[0].dtype)
+    out = render(*params, views, Ks, width, height, bg, backend=backend)
+    weights = torch.linspace(0.2, 1.0, 3, dtype=params[0].dtype)
+    loss = (out.rgb * weights).sum() + 0.7 * out.alpha.sum() + 0.3 * (out.depth * out.alpha).sum()
+    if not loss.requires_grad:  # an empty scene: nothing to differentiate
+        return out, [None] * len(params)
+    return out, torch.autograd.grad(loss, params, allow_unused=True)
+
+
+def _edge_cases():
+    means, quats, scales, logits, sh = scene(40, seed=7)
+    behind = means * torch.tensor([1, 1, -1.0], dtype=means.dtype)
+    offscreen = means + torch.tensor([0.9, -0.5, 0.0], dtype=means.dtype)
+    flat = scales.clone()
+    flat[::2, 0] = -30.0
+    yield "random", [means, quats, scales, logits, sh], 40, 24
+    yield "behind the camera", [torch.cat([means[:20], behind[20:]]), quats, scales, logits, sh], 40, 24
+    yield "partly off-screen", [offscreen, quats, scales, logits, sh], 40, 24
+    yield "degenerate scales", [means, quats, flat, logits, sh], 40, 24
+    yield "zero opacity", [means, quats, scales, torch.cat([logits[:20], torch.full_like(logits[20:], -40)]),
+                           sh], 40, 24
+    yield "single pixel", [means, quats, scales, logits, sh], 1, 1
+    yield "empty scene", [t[:0] for t in (means, quats, scales, logits, sh)], 40, 24
+    yield "uneven tiles", [means, quats, scales + 1.0, logits, sh], 37, 19
+
+
+@pytest.mark.parametrize("case", list(_edge_cases()), ids=lambda c: c[0])
+def test_kernel_matches_reference_and_brute_force(case):
+    _, params, width, height = case
+    views, Ks = cameras(width, height)
+    kernel, kernel_grads = _outputs(params, views, Ks, width, height, "cpu")
+    for oracle in ("reference", "brute"):
+        out, grads = _outputs(params, views, Ks, width, height, oracle)
+        for a, b in ((kernel.rgb, out.rgb), (kernel.alpha, out.alpha), (kernel.depth, out.depth)):
+            torch.testing.assert_close(a, b, atol=1e-10, rtol=0)
+        for a, b in zip(kernel_grads, grads):
+            if b is not None and b.numel() and b.abs().sum() > 0:
+                assert (a - b).norm() / b.norm() < 1e-8
+
+
+@pytest.mark.parametrize("case", list(_edge_cases())[:4], ids=lambda c: c[0])
+def test_float32_kernel_matches_the_float64_oracle(case):
+    _, params, width, height = case
+    views, Ks = cameras(width, height)
+    oracle, oracle_grads = _outputs(params, views, Ks, width, height, "brute")
+    kernel, kernel_grads = _outputs([t.float() for t in params], views.float(), Ks.float(), width, height, "cpu")
+    torch.testing.assert_close(kernel.rgb.double(), oracle.rgb, atol=1e-5, rtol=0)
+    torch.testing.assert_close(kernel.alpha.double(), oracle.alpha, atol=1e-5, rtol=0)
+    for a, b in zip(kernel_grads, oracle_grads):
+        if b.abs().sum() > 0:
+            assert (a.double() - b).norm() / b.norm() < 1e-4
+
+
+def test_kernel_gradients_match_finite_differences():
+    params = [t.requires_grad_() for t in scene(4, seed=11)]
+    views, Ks = cameras(12, 10)
+
+    def loss(*args):
+        out = render(*args, views, Ks, 12, 10, backend="cpu")
+        return out.rgb.sum(-1) + out.alpha[..., 0]
+
+    assert torch.autograd.gradcheck(loss, params, eps=1e-6, atol=1e-5)
+
+
+def test_unknown_backend_is_named():
+    with pytest.raises(ValueError, match="unknown rasteriser backend 'vulkan'"):
+        render(*scene(1, 0), *cameras(4, 4), 4, 4, backend="vulkan")
