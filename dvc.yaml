@@ -45,7 +45,10 @@ stages:
       - stages/_cli.py
       - pipeline/render
       - pipeline/hand
+      - pipeline/ingest
       - pipeline/camera.py
+      - pipeline/executor.py
+      - pipeline/preview.py
       - pipeline/tables.py
       - pipeline/atomic.py
       - ${ingest.out_dir}
@@ -55,3 +58,22 @@ stages:
       - render
     outs:
       - ${render.out_dir}
+  fit_objects:
+    cmd: python -m stages.fit_objects
+    deps:
+      - stages/fit_objects.py
+      - stages/_cli.py
+      - pipeline/splat
+      - pipeline/ingest
+      - pipeline/render/images.py
+      - pipeline/executor.py
+      - pipeline/preview.py
+      - pipeline/tables.py
+      - pipeline/atomic.py
+      - pipeline/params.py
+      - ${ingest.out_dir}
+      - ${render.out_dir}
+    params:
+      - fit_objects
+    outs:
+      - ${fit_objects.out_dir}

@@ -27,10 +27,22 @@ render:
   out_dir: data/renders         # images/<object>/<view>_{rgb,depth,mask}.png, views.parquet, rejects.parquet
   size: 128                     # image edge in pixels (the paper: 512)
   fov_deg: 40.0                 # vertical field of view of every camera
-  object_views: 24              # views of each object on a sphere (the paper: 200)
+  supersample: 2                # s x s samples per pixel, averaged (anti-aliasing; OSMesa has none)
+  object_views: 64              # views of each object on a sphere (the paper: 200)
   heldout_every: 8              # every n-th object view and hand pose is held out (split test)
   grasp_views: 8                # predefined hand + object viewpoints per grasp
   hand_poses: 12                # poses of the hand alone (open, grasp poses, synergy samples)
   hand_views: 6                 # views per hand pose
   only: []                      # object ids to render; empty renders all
   workers: 2                    # local worker processes (one llvmpipe thread each); 1 renders in-process
+fit_objects:
+  tables_dir: data/tables       # ingest's objects table
+  renders_dir: data/renders     # the render stage's views table and images
+  out_dir: data/splats          # objects/<id>.ply, splats.parquet, rejects.parquet, side_by_side/<id>.png
+  gaussians: 8000               # initial Gaussians per object, on the mesh surface (densification adds more)
+  sh_degree: 2                  # colour SH degree, 0-3
+  iterations: 700               # optimiser steps per object, one random training view each
+  backend: auto                 # rasteriser: auto (gsplat on CUDA, else the C++ CPU kernel) | cpu | gsplat | reference
+  seed: 0
+  only: []                      # object ids to fit; empty fits all
+  workers: 2                    # local worker processes (one torch thread each); 1 fits in-process

@@ -12,6 +12,8 @@ from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from typing import Any
 
+from tqdm import tqdm
+
 _SINGLE_THREAD = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -22,13 +24,23 @@ def _start_worker(initializer: Callable | None, initargs: tuple) -> None:
 
 
 def map_ordered(fn: Callable[[Any], Any], items: Iterable[Any], workers: int = 1,
-                initializer: Callable | None = None, initargs: tuple = ()) -> list[Any]:
-    """fn applied to every item, results in the items' order; workers > 1 uses local processes."""
+                initializer: Callable | None = None, initargs: tuple = (), desc: str | None = None) -> list[Any]:
+    """fn applied to every item, results in the items' order; workers > 1 uses local processes.
+
+    With desc, a progress bar named desc advances as results arrive.
+    """
     items = list(items)
-    if workers <= 1 or len(items) <= 1:
-        if initializer is not None:
-            initializer(*initargs)
-        return [fn(item) for item in items]
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_start_worker,
-                             initargs=(initializer, initargs)) as pool:
-        return list(pool.map(fn, items))
+    bar = tqdm(total=len(items), desc=desc, unit="item", disable=None if desc else True)
+    with bar:
+        if workers <= 1 or len(items) <= 1:
+            if initializer is not None:
+                initializer(*initargs)
+            return [_advance(bar, fn(item)) for item in items]
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_start_worker,
+                                 initargs=(initializer, initargs)) as pool:
+            return [_advance(bar, result) for result in pool.map(fn, items)]
+
+
+def _advance(bar: tqdm, result: Any) -> Any:
+    bar.update(1)
+    return result

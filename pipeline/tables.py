@@ -132,6 +132,23 @@ VIEWS = _schema("views", "One row per rendered view: object alone, hand alone, h
        "own frame (the mesh file's coordinates, metres); for hand views in the hand layer's output frame", "m"),
 ], ["kind", "view_id"])
 
+SPLATS = _schema("splats", "One row per object fitted as 3D Gaussians (INRIA PLY), with held-out quality.", [
+    _f("object_id", pa.string(), "object fitted"),
+    _f("ply_path", pa.string(), "INRIA-layout 3DGS PLY in the object's own frame (metres)"),
+    _f("gaussians", pa.int32(), "Gaussian count after densification and pruning"),
+    _f("sh_degree", pa.int32(), "spherical-harmonic degree of the colours"),
+    _f("iterations", pa.int32(), "optimiser steps of the kept fit"),
+    _f("attempts", pa.int32(), "1, or 2 when the first fit diverged and was retried with safer settings"),
+    _f("seconds", pa.float32(), "wall-clock time of the kept fit (the one measured field: varies between runs)",
+       "s"),
+    _f("cpu_seconds", pa.float32(), "CPU time of the kept fit, all threads (varies between runs)", "s"),
+    _f("train_views", pa.int32(), "object views fitted"),
+    _f("heldout_views", pa.int32(), "object views held out (views split = test)"),
+    _f("psnr", pa.float32(), "mean PSNR over the held-out views, white background", "dB"),
+    _f("ssim", pa.float32(), "mean SSIM over the held-out views (11 x 11 Gaussian window)"),
+    _f("backend", pa.string(), "rasteriser backend used: cpu | gsplat | reference"),
+], ["object_id"])
+
 HAND_POSES = _schema("hand_poses", "Hand poses rendered alone for the hand model's 3DGS fit.", [
     _f("pose_id", pa.int32(), "pose index"),
     _f("source", pa.string(), "open | grasp | random (synergy samples inside the joint limits)"),
@@ -142,7 +159,7 @@ HAND_POSES = _schema("hand_poses", "Hand poses rendered alone for the hand model
 
 REJECTS = _schema("rejects", "Inputs that were not ingested, with the reason; everything else was.", [
     _f("stage", pa.string(), "stage that rejected the item"),
-    _f("kind", pa.string(), "object | sequence | grasp"),
+    _f("kind", pa.string(), "object | sequence | grasp | view"),
     _f("item", pa.string(), "object_id or sequence_id, as far as it could be read"),
     _f("file", pa.string(), "offending file"),
     _f("reason", pa.string(), "what is wrong, in one line"),

@@ -149,3 +149,11 @@ def detect_scale(extents: list[float], units: str) -> float:
     if typical <= 1.5:
         return 1.0
     return 0.01 if typical <= 40 else 0.001
+
+
+def load_object_mesh(obj: dict, base: Path) -> trimesh.Trimesh:
+    """An objects-table row's mesh with its visuals, in metres in the object's frame (scale, then offset)."""
+    mesh = load_mesh(base / obj["mesh_path"], obj["object_id"]).mesh.copy()
+    mesh.apply_scale(obj["scale_to_m"])
+    mesh.apply_translation(-np.asarray(obj["center_offset"]))
+    return mesh

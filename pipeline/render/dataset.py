@@ -11,7 +11,6 @@ import pyarrow as pa
 import torch
 import trimesh
 from scipy.spatial.transform import Rotation
-from tqdm import tqdm
 
 from pipeline import camera, tables
 from pipeline.executor import map_ordered
@@ -34,7 +33,8 @@ class RenderSettings:
 
     size: int = 128
     fov_deg: float = camera.INPUT_FOV_DEG
-    object_views: int = 24
+    object_views: int = 64
+    supersample: int = 2  # s x s samples per pixel, averaged: anti-aliased images (OSMesa has no MSAA)
     heldout_every: int = 8  # every n-th object view (and hand pose) is held out for evaluation
     grasp_views: int = 8  # the predefined viewpoints the photometric loss samples from
     hand_poses: int = 12  # poses of the hand alone: open, grasp poses, then synergy samples
@@ -101,8 +101,8 @@ _WORKER: dict = {}
 
 def _init_worker(asset: HandAsset, s: RenderSettings, grasps: dict, starts: dict, out: Path, base: Path) -> None:
     """Per process: one renderer and hand layer, reused for every object the process renders."""
-    _WORKER.update(renderer=Renderer(s.size, s.size, s.fov_deg), layer=HandLayer(asset), asset=asset, settings=s,
-                   grasps=grasps, starts=starts, out=out, base=base)
+    _WORKER.update(renderer=Renderer(s.size, s.size, s.fov_deg, s.supersample), layer=HandLayer(asset), asset=asset,
+                   settings=s, grasps=grasps, starts=starts, out=out, base=base)
 
 
 def _render_task(obj: dict) -> tuple[list[dict], list[tuple]]:
@@ -126,14 +126,14 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
         by_object.setdefault(g["object_id"], []).append(g)
     grasp_poses = np.array(grasps.column("hand_pose").to_pylist(), np.float64).reshape(-1, 45) + asset.hands_mean
     poses = hand_pose_set(asset, grasp_poses, s.hand_poses, s.heldout_every)
-    renderer = Renderer(s.size, s.size, s.fov_deg)
+    renderer = Renderer(s.size, s.size, s.fov_deg, s.supersample)
     try:
         rows = render_hand_views(renderer, asset, poses, s.hand_views, s, out / "images" / "hand", base)
     finally:
         renderer.close()
     todo = [o for o in objects.to_pylist() if not only or o["object_id"] in only]
-    results = map_ordered(_render_task, tqdm(todo, desc="render", unit="obj", disable=None), workers,
-                          _init_worker, (asset, s, by_object, _start_poses(sequences), out, base))
+    results = map_ordered(_render_task, todo, workers, _init_worker,
+                          (asset, s, by_object, _start_poses(sequences), out, base), desc="render")
     if "renderer" in _WORKER:  # the work ran in this process
         _WORKER.pop("renderer").close()
     rejects = Rejects("render")
@@ -149,15 +149,12 @@ def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dic
     """All views of one object; a mesh that cannot be rendered becomes a reject."""
     object_id, path = obj["object_id"], base / obj["mesh_path"]
     try:
-        info = meshes.load_mesh(path, object_id)
-        mesh = info.mesh.copy()
-        mesh.apply_scale(obj["scale_to_m"])
-        mesh.apply_translation(-np.asarray(obj["center_offset"]))
+        mesh = meshes.load_object_mesh(obj, base)
         renderer.set_mesh(OBJECT, object_mesh(mesh, np.asarray(obj["base_color"])))
     except (meshes.MeshError, ValueError, OSError) as exc:
         rejects.add("object", object_id, display_path(path, base), f"cannot render: {exc}")
         return []
-    verts = info.vertices * obj["scale_to_m"] - np.asarray(obj["center_offset"])
+    verts = np.asarray(mesh.vertices)
     rows = render_object_views(renderer, object_id, verts, s, out, base)
     for g in grasp_rows:
         rows += render_grasp_views(renderer, layer, asset, object_id, verts, g, starts[g["sequence_id"]], s, out, base)

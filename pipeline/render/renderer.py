@@ -3,6 +3,11 @@
 Appearance, the same for every kind of view: white background, ambient light 0.35 plus a
 directional light at the camera, textures shown unmodulated (white diffuse), untextured objects in
 their base colour, the hand in a deterministic skin colouring (pipeline.render.skin).
+
+Anti-aliasing: OSMesa renders without it, so a renderer with supersample s > 1 draws s x s samples per
+pixel and averages their colours (a box filter over the pixel's area); a pixel's label is the one most
+of its samples carry (ties to the higher label: hand over object over background) and its depth the
+nearest depth among its samples carrying that label.
 """
 
 from __future__ import annotations
@@ -44,15 +49,15 @@ def object_mesh(mesh: trimesh.Trimesh, base_color: np.ndarray) -> trimesh.Trimes
 class Renderer:
     """A pyrender scene and off-screen context reused across views; only meshes and cameras change."""
 
-    def __init__(self, width: int, height: int, fov_deg: float) -> None:
+    def __init__(self, width: int, height: int, fov_deg: float, supersample: int = 1) -> None:
         self.pyrender = load_pyrender()
         pr = self.pyrender
-        self.width, self.height, self.fov_deg = width, height, fov_deg
+        self.width, self.height, self.fov_deg, self.supersample = width, height, fov_deg, supersample
         self.scene = pr.Scene(bg_color=[1.0, 1.0, 1.0, 1.0], ambient_light=[0.35, 0.35, 0.35])
-        fx, fy, cx, cy = intrinsics(width, height, fov_deg)
+        fx, fy, cx, cy = (supersample * v for v in intrinsics(width, height, fov_deg))
         self.camera = self.scene.add(pr.IntrinsicsCamera(fx, fy, cx, cy, znear=0.01, zfar=20.0))
         self.light = self.scene.add(pr.DirectionalLight(color=[1.0, 1.0, 1.0], intensity=2.5))
-        self.renderer = pr.OffscreenRenderer(width, height)
+        self.renderer = pr.OffscreenRenderer(width * supersample, height * supersample)
         self.nodes: dict[int, object] = {}
 
     def set_mesh(self, label: int, mesh: trimesh.Trimesh | None, smooth: bool = True) -> None:
@@ -70,8 +75,28 @@ class Renderer:
         rgb, depth = self.renderer.render(self.scene)
         colors = {node: np.array([label, 0, 0], dtype=np.uint8) for label, node in self.nodes.items()}
         seg, _ = self.renderer.render(self.scene, flags=self.pyrender.RenderFlags.SEG, seg_node_map=colors)
-        return Frame(rgb=np.ascontiguousarray(rgb[..., :3]), depth=depth.astype(np.float32),
-                     labels=np.ascontiguousarray(seg[..., 0]).astype(np.uint8))
+        return downsample(rgb[..., :3], depth.astype(np.float32), seg[..., 0].astype(np.uint8), self.supersample)
 
     def close(self) -> None:
         self.renderer.delete()
+
+
+def downsample(rgb: np.ndarray, depth: np.ndarray, labels: np.ndarray, s: int) -> Frame:
+    """A Frame from s x s samples per pixel: mean colour, majority label, nearest depth of that label.
+
+    rgb: np.ndarray,  # [H s, W s, 3] uint8
+    depth: np.ndarray,  # [H s, W s] float32, 0 where nothing was hit
+    labels: np.ndarray,  # [H s, W s] uint8
+    """
+    if s == 1:
+        return Frame(rgb=np.ascontiguousarray(rgb), depth=depth, labels=np.ascontiguousarray(labels))
+    h, w = labels.shape[0] // s, labels.shape[1] // s
+    block = lambda a: a.reshape(h, s, w, s, *a.shape[2:]).swapaxes(1, 2).reshape(h, w, s * s, *a.shape[2:])  # noqa
+    mean_rgb = np.round(block(rgb.astype(np.float32)).mean(2)).astype(np.uint8)
+    samples = block(labels)
+    votes = np.stack([(samples == k).sum(-1) for k in (BACKGROUND, OBJECT, HAND)], -1) * 4 + np.arange(3)
+    label = votes.argmax(-1).astype(np.uint8)
+    depths = np.where(samples == label[..., None], block(depth), np.inf)
+    near = depths.min(-1)
+    return Frame(rgb=mean_rgb, depth=np.where(np.isfinite(near) & (label > 0), near, 0).astype(np.float32),
+                 labels=label)

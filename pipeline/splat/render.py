@@ -30,6 +30,8 @@ class Rendered:
     rgb: Tensor  # [C, H, W, 3], background composited
     alpha: Tensor  # [C, H, W, 1]
     depth: Tensor  # [C, H, W, 1] expected depth along the view axis (0 where alpha is 0)
+    means2d: Tensor  # [C, N, 2] projected centres in pixels, in the graph (densification reads their gradient)
+    radii: Tensor  # [C, N, 2] screen half-extents in pixels, 0 where culled
 
 
 @functools.cache
@@ -69,27 +71,30 @@ def render(means: Tensor, quats: Tensor, log_scales: Tensor, opacity_logits: Ten
     """
     name = resolve_backend(backend, means.device)
     if name == "gsplat":
-        feats, alpha = _gsplat(means, quats, log_scales, opacity_logits, sh, viewmats, Ks, width, height)
+        feats, alpha, means2d, radii = _gsplat(means, quats, log_scales, opacity_logits, sh, viewmats, Ks, width,
+                                               height)
     else:
         opac = torch.sigmoid(opacity_logits)
         means2d, conics, depths, valid = project(means, quats, log_scales, viewmats, Ks, width, height)
         colors = torch.cat([sh_colors(sh, means, viewmats), depths[..., None]], -1)
+        radii = reference.screen_radii(means2d, conics, opac, valid, width, height)
         if name == "brute":
             feats, alpha, _ = rasterize(means2d, conics, colors, opac, depths, valid, width, height)
         else:
-            radii = reference.screen_radii(means2d, conics, opac, valid, width, height)
             composite = cpu.composite if name == "cpu" else reference.composite
             feats, alpha = composite(means2d, conics, colors, opac, depths, radii, width, height)
     rgb = feats[..., :3] if background is None else feats[..., :3] + (1 - alpha) * background
-    return Rendered(rgb=rgb, alpha=alpha, depth=feats[..., 3:4] / alpha.clamp_min(1e-10))
+    return Rendered(rgb=rgb, alpha=alpha, depth=feats[..., 3:4] / alpha.clamp_min(1e-10), means2d=means2d,
+                    radii=radii)
 
 
 def _gsplat(means: Tensor, quats: Tensor, log_scales: Tensor, opacity_logits: Tensor, sh: Tensor, viewmats: Tensor,
-            Ks: Tensor, width: int, height: int) -> tuple[Tensor, Tensor]:
-    """Accumulated RGB + depth [C, H, W, 4] and alpha [C, H, W, 1] from gsplat's CUDA rasteriser."""
+            Ks: Tensor, width: int, height: int) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    """Accumulated RGB + depth [C, H, W, 4], alpha [C, H, W, 1], means2d and radii from gsplat's CUDA kernels."""
     from gsplat import rasterization
 
-    out, alpha, _ = rasterization(means, quats, torch.exp(log_scales), torch.sigmoid(opacity_logits), sh, viewmats,
+    out, alpha, meta = rasterization(means, quats, torch.exp(log_scales), torch.sigmoid(opacity_logits), sh, viewmats,
                                   Ks, width, height, sh_degree=sh_degree(sh), render_mode="RGB+D", packed=False,
                                   near_plane=0.01, eps2d=0.3, rasterize_mode="classic")
-    return out, alpha
+    radii = meta["radii"] if meta["radii"].dim() == 3 else meta["radii"][..., None].expand(-1, -1, 2)
+    return out, alpha, meta["means2d"], radii

@@ -53,3 +53,16 @@ def test_intrinsics_are_centred():
     fx, fy, cx, cy = intrinsics(200, 100, 40.0)
     assert fx == fy and (cx, cy) == (100, 50)
     assert fy == pytest.approx(50 / np.tan(np.deg2rad(20)))
+
+
+def test_supersampled_pixels_average_colour_and_vote_labels():
+    from pipeline.render.renderer import downsample
+
+    rgb = np.zeros((2, 4, 3), np.uint8)
+    rgb[:, :2] = 255  # left pixel: all white; right pixel: half white
+    rgb[0, 2:] = 255
+    labels = np.array([[0, 0, 1, 2], [0, 0, 1, 2]], np.uint8)  # right pixel: a tie, resolved to the hand
+    depth = np.array([[0, 0, 0.5, 0.3], [0, 0, 0.4, 0.6]], np.float32)
+    frame = downsample(rgb, depth, labels, 2)
+    assert frame.rgb.shape == (1, 2, 3) and frame.rgb[0, 0].tolist() == [255] * 3 and frame.rgb[0, 1, 0] == 128
+    assert frame.labels.tolist() == [[0, 2]] and np.allclose(frame.depth, [[0, 0.3]])

@@ -1,0 +1,121 @@
+"""Fitting 3D Gaussians to posed images with the paper's loss, and evaluating them on held-out views."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from pipeline.splat.densify import Densifier, DensifySettings
+from pipeline.splat.gaussians import Gaussians
+from pipeline.splat.losses import photometric_loss, psnr, ssim
+from pipeline.splat.render import render
+
+
+class FitDiverged(RuntimeError):
+    """The loss or the parameters stopped being finite."""
+
+
+@dataclass(frozen=True)
+class Views:
+    """Posed images of one scene."""
+
+    images: Tensor  # [V, H, W, 3] in [0, 1]
+    viewmats: Tensor  # [V, 4, 4] world-to-camera, OpenCV axes
+    Ks: Tensor  # [V, 3, 3]
+
+    def __len__(self) -> int:
+        return self.images.shape[0]
+
+    @property
+    def size(self) -> tuple[int, int]:  # (width, height)
+        return self.images.shape[2], self.images.shape[1]
+
+
+@dataclass(frozen=True)
+class FitSettings:
+    """Optimiser, schedule and densification; learning rates are gsplat's defaults unless noted."""
+
+    iterations: int = 1000
+    lr_means: float = 1.6e-4  # x scene_scale(cameras), decayed exponentially to lr_means_final x this
+    lr_means_final: float = 0.01
+    lr_scales: float = 5e-3
+    lr_quats: float = 1e-3
+    lr_opacities: float = 5e-2
+    lr_sh0: float = 2.5e-3
+    lr_shN: float = 2.5e-3 / 20
+    lr_scale: float = 1.0  # multiplies every rate: a retry after divergence lowers it
+    densify: DensifySettings = field(default_factory=DensifySettings)
+    background: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    backend: str = "auto"
+    seed: int = 0
+
+
+@dataclass
+class FitLog:
+    """What one fit did."""
+
+    iterations: int
+    seconds: float
+    losses: list[float]
+
+
+def _optimizer(model: Gaussians, s: FitSettings, scene_scale: float) -> torch.optim.Adam:
+    rates = {"means": s.lr_means * scene_scale, "quats": s.lr_quats, "log_scales": s.lr_scales,
+             "opacity_logits": s.lr_opacities, "sh0": s.lr_sh0, "shN": s.lr_shN}
+    groups = [{"params": [getattr(model, name)], "lr": rate * s.lr_scale, "name": name}
+              for name, rate in rates.items()]
+    return torch.optim.Adam(groups, eps=1e-15)
+
+
+def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, progress=None) -> FitLog:
+    """Optimise model in place on views, one random view per step; raises FitDiverged on NaN or inf."""
+    gen = torch.Generator().manual_seed(s.seed)
+    torch.manual_seed(s.seed)
+    optimizer = _optimizer(model, s, scene_scale)
+    means_group = next(g for g in optimizer.param_groups if g["name"] == "means")
+    decay = s.lr_means_final ** (1 / max(1, s.iterations))
+    densifier = Densifier(s.densify, scene_scale)
+    background = torch.tensor(s.background)
+    width, height = views.size
+    losses, start = [], time.perf_counter()
+    for step in range(s.iterations):
+        k = int(torch.randint(len(views), (1,), generator=gen))
+        out = render(model.means, model.quats, model.log_scales, model.opacity_logits, model.sh,
+                     views.viewmats[k:k + 1], views.Ks[k:k + 1], width, height, background, s.backend)
+        out.means2d.retain_grad()
+        loss = photometric_loss(out.rgb, views.images[k:k + 1])
+        if not torch.isfinite(loss):
+            raise FitDiverged(f"loss is {loss.item()} at step {step}")
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        means_group["lr"] *= decay
+        densifier.observe(out, width, height)
+        densifier.step(step, model, optimizer)
+        losses.append(loss.item())
+        if progress is not None:
+            progress(step, losses[-1], len(model))
+    if not all(torch.isfinite(p).all() for p in model.parameters()):
+        raise FitDiverged("parameters are not finite after the last step")
+    return FitLog(iterations=s.iterations, seconds=time.perf_counter() - start, losses=losses)
+
+
+@torch.no_grad()
+def evaluate(model: Gaussians, views: Views, s: FitSettings) -> tuple[Tensor, np.ndarray, np.ndarray]:
+    """Renders [V, H, W, 3], PSNR [V] in dB and SSIM [V] on views."""
+    width, height = views.size
+    out = render(model.means, model.quats, model.log_scales, model.opacity_logits, model.sh, views.viewmats,
+                 views.Ks, width, height, torch.tensor(s.background), s.backend)
+    rgb = out.rgb.clamp(0, 1)
+    return rgb, psnr(rgb, views.images).numpy(), ssim(rgb, views.images).numpy()
+
+
+def scene_scale(viewmats: Tensor) -> float:  # [V, 4, 4] world-to-camera
+    """gsplat's scene scale: 1.1 x the largest distance of a camera centre from the centres' mean."""
+    rot, trans = viewmats[:, :3, :3], viewmats[:, :3, 3]
+    centres = -torch.einsum("vji,vj->vi", rot.double(), trans.double())
+    return max(1.1 * float((centres - centres.mean(0)).norm(dim=1).max()), 1e-6)

@@ -1,0 +1,42 @@
+"""Image losses and metrics of 3DGS fitting: L1, SSIM (11 x 11 Gaussian window, sigma 1.5) and PSNR."""
+
+from __future__ import annotations
+
+import functools
+
+import torch
+from torch import Tensor
+
+SSIM_WEIGHT = 0.2  # the paper's and gsplat's loss: 0.8 L1 + 0.2 (1 - SSIM)
+
+
+@functools.cache
+def _window(size: int = 11, sigma: float = 1.5) -> Tensor:  # -> [3, 1, size, size]
+    x = torch.arange(size, dtype=torch.float64) - size // 2
+    g = torch.exp(-x**2 / (2 * sigma**2))
+    g = g / g.sum()
+    return (g[:, None] * g[None, :]).expand(3, 1, size, size).contiguous()
+
+
+def ssim(a: Tensor, b: Tensor) -> Tensor:  # [B, H, W, 3] in [0, 1] -> [B]
+    """Mean structural similarity per image, zero-padded at the borders as in the 3DGS code."""
+    x, y = a.permute(0, 3, 1, 2), b.permute(0, 3, 1, 2)
+    w = _window().to(a)
+    conv = functools.partial(torch.nn.functional.conv2d, weight=w, padding=w.shape[-1] // 2, groups=3)
+    mx, my = conv(x), conv(y)
+    sxx, syy, sxy = conv(x * x) - mx * mx, conv(y * y) - my * my, conv(x * y) - mx * my
+    c1, c2 = 0.01**2, 0.03**2
+    value = ((2 * mx * my + c1) * (2 * sxy + c2)) / ((mx * mx + my * my + c1) * (sxx + syy + c2))
+    return value.mean(dim=(1, 2, 3))
+
+
+def photometric_loss(render: Tensor, target: Tensor) -> Tensor:  # [B, H, W, 3] -> scalar
+    """0.8 L1 + 0.2 (1 - SSIM), averaged over the batch."""
+    l1 = (render - target).abs().mean()
+    return (1 - SSIM_WEIGHT) * l1 + SSIM_WEIGHT * (1 - ssim(render, target).mean())
+
+
+def psnr(render: Tensor, target: Tensor) -> Tensor:  # [B, H, W, 3] in [0, 1] -> [B] dB
+    """Peak signal-to-noise ratio per image."""
+    mse = ((render - target) ** 2).mean(dim=(1, 2, 3))
+    return -10 * torch.log10(mse.clamp_min(1e-12))

@@ -1,0 +1,29 @@
+import pyarrow.parquet as pq
+
+from pipeline.splat.ply import read_ply
+from tests.stages.test_ingest_stage import run_stage
+
+
+def test_fit_objects_runs_alone_with_overrides(tmp_path):
+    emb, tables, renders, out = (tmp_path / n for n in ("emb", "tables", "renders", "splats"))
+    steps = [("synthesize", f"synthesize.out_dir={emb}", f"synthesize.report_dir={tmp_path / 'rep'}",
+              "synthesize.num_objects=2", "synthesize.attempts=1", "synthesize.texture_size=16"),
+             ("ingest", f"ingest.graspxl_root={emb}", f"ingest.out_dir={tables}"),
+             ("render", f"render.tables_dir={tables}", f"render.out_dir={renders}", "render.size=32",
+              "render.object_views=8", "render.heldout_every=4", "render.grasp_views=1", "render.hand_poses=2",
+              "render.hand_views=1"),
+             ("fit_objects", f"fit_objects.tables_dir={tables}", f"fit_objects.renders_dir={renders}",
+              f"fit_objects.out_dir={out}", "fit_objects.gaussians=500", "fit_objects.iterations=20",
+              "fit_objects.only=[box_000]", "fit_objects.workers=1")]
+    for name, *overrides in steps:
+        res = run_stage(name, *overrides)
+        assert res.returncode == 0, res.stderr
+    splats = pq.read_table(out / "splats.parquet").to_pylist()
+    assert [r["object_id"] for r in splats] == ["box_000"] and splats[0]["heldout_views"] == 2
+    assert len(read_ply(tmp_path / splats[0]["ply_path"]).means) == splats[0]["gaussians"]
+    assert pq.read_table(out / "rejects.parquet").num_rows == 0
+
+
+def test_fit_objects_names_a_missing_views_table(tmp_path):
+    res = run_stage("fit_objects", f"fit_objects.renders_dir={tmp_path}")
+    assert res.returncode != 0 and "views.parquet" in res.stderr
