@@ -20,7 +20,7 @@ def main(argv: list[str] | None = None) -> None:
         objects = tables.read_table(Path(p["tables_dir"]) / "objects.parquet")
         views = tables.read_table(Path(p["renders_dir"]) / "views.parquet")
     except FileNotFoundError as exc:
-        raise SystemExit(f"fit_objects failed: {exc}") from None
+        raise SystemExit(f"fit_objects failed: missing input {exc} (run the ingest and render stages first)") from None
     base = ObjectFitSettings()
     fit = dataclasses.replace(base.fit, iterations=int(p["iterations"]), backend=p["backend"], seed=int(p["seed"]))
     settings = dataclasses.replace(base, count=int(p["gaussians"]), sh_degree=int(p["sh_degree"]), fit=fit)

@@ -24,6 +24,6 @@ def test_fit_objects_runs_alone_with_overrides(tmp_path):
     assert pq.read_table(out / "rejects.parquet").num_rows == 0
 
 
-def test_fit_objects_names_a_missing_views_table(tmp_path):
-    res = run_stage("fit_objects", f"fit_objects.renders_dir={tmp_path}")
-    assert res.returncode != 0 and "views.parquet" in res.stderr
+def test_fit_objects_names_a_missing_input_table(tmp_path):
+    res = run_stage("fit_objects", f"fit_objects.tables_dir={tmp_path}", f"fit_objects.renders_dir={tmp_path}")
+    assert res.returncode != 0 and "missing input" in res.stderr and "objects.parquet" in res.stderr
