@@ -77,3 +77,24 @@ stages:
       - fit_objects
     outs:
       - ${fit_objects.out_dir}
+  fit_hand:
+    cmd: python -m stages.fit_hand
+    deps:
+      - stages/fit_hand.py
+      - stages/_cli.py
+      - pipeline/handsplat
+      - pipeline/splat
+      - pipeline/hand
+      - pipeline/render/images.py
+      - pipeline/preview.py
+      - pipeline/tables.py
+      - pipeline/atomic.py
+      - pipeline/params.py
+      - ${ingest.out_dir}
+      - ${render.out_dir}
+      - ${fit_objects.out_dir}
+    params:
+      - hand
+      - fit_hand
+    outs:
+      - ${fit_hand.out_dir}

@@ -46,3 +46,13 @@ fit_objects:
   seed: 0
   only: []                      # object ids to fit; empty fits all
   workers: 2                    # local worker processes (one torch thread each); 1 fits in-process
+fit_hand:
+  renders_dir: data/renders     # hand views, hand poses and grasp views
+  tables_dir: data/tables       # grasps table (for re-rendering grasp views)
+  splats_dir: data/splats       # the objects' fitted models
+  out_dir: data/hand_splat      # hand.ply, hand_fit.parquet, grasp_check.parquet, side_by_side.png, grasp_check.png
+  per_face: 2                   # Gaussians per mesh face at the start (densification adds more, keeping the face)
+  sh_degree: 1
+  iterations: 1000
+  backend: auto                 # auto | cpu | gsplat | reference
+  seed: 0

@@ -149,6 +149,22 @@ SPLATS = _schema("splats", "One row per object fitted as 3D Gaussians (INRIA PLY
     _f("backend", pa.string(), "rasteriser backend used: cpu | gsplat | reference"),
 ], ["object_id"])
 
+HAND_FIT = _schema("hand_fit", "Held-out hand views rendered by the fitted face-bound hand model.", [
+    _f("view_id", pa.string(), "hand view (views table), of a held-out pose"),
+    _f("pose_id", pa.int32(), "hand_poses row shown"),
+    _f("psnr", pa.float32(), "PSNR of the model's render against the view, white background", "dB"),
+    _f("ssim", pa.float32(), "SSIM of the same pair (11 x 11 Gaussian window)"),
+], ["view_id"])
+
+GRASP_CHECK = _schema("grasp_check", "Grasp views re-rendered from 3DGS: the fitted hand posed by the grasp "
+                      "and the object's fitted model, against the render stage's image.", [
+    _f("view_id", pa.string(), "grasp view (views table)"),
+    _f("object_id", pa.string(), "object of the grasp"),
+    _f("grasp_id", pa.string(), "sequence_id of the grasp"),
+    _f("psnr", pa.float32(), "PSNR of the 3DGS render against the rendered grasp image", "dB"),
+    _f("ssim", pa.float32(), "SSIM of the same pair"),
+], ["view_id"])
+
 HAND_POSES = _schema("hand_poses", "Hand poses rendered alone for the hand model's 3DGS fit.", [
     _f("pose_id", pa.int32(), "pose index"),
     _f("source", pa.string(), "open | grasp | random (synergy samples inside the joint limits)"),

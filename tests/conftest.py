@@ -23,3 +23,18 @@ def open_hand():
     from pipeline.hand import load_hand
 
     return load_hand(None)
+
+
+@pytest.fixture(scope="module")
+def one_object_dataset(tmp_path_factory, open_hand):
+    """One generated object with synthesised grasps, ingested: (root, IngestResult)."""
+    from pipeline.grasp.dataset import synthesize_dataset
+    from pipeline.grasp.optimize import GraspModel
+    from pipeline.grasp.synthesize import SynthSettings
+    from pipeline.ingest.dataset import Rejects, ingest
+    from pipeline.objects.catalog import write_catalog
+
+    root = tmp_path_factory.mktemp("dataset")
+    write_catalog(root, 1, seed=0, texture_size=16)
+    synthesize_dataset(root, GraspModel(open_hand), SynthSettings(attempts=1), root, Rejects("synthesize"))
+    return root, ingest(root, "original", None, "auto", open_hand, 0.005, 0.2, root)

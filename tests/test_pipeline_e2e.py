@@ -13,9 +13,10 @@ import yaml
 from tests.conftest import ROOT
 
 TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "retries": 1, "steps": 120},
-        "render": {"size": 32, "object_views": 4, "heldout_every": 4, "grasp_views": 1, "hand_poses": 2,
+        "render": {"size": 32, "object_views": 4, "heldout_every": 4, "grasp_views": 1, "hand_poses": 4,
                    "hand_views": 2},
-        "fit_objects": {"gaussians": 600, "iterations": 30, "sh_degree": 1}}
+        "fit_objects": {"gaussians": 600, "iterations": 30, "sh_degree": 1},
+        "fit_hand": {"per_face": 1, "iterations": 30}}
 
 
 def _copy_project(dest: Path) -> None:
@@ -53,7 +54,7 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
         _run(args, tmp_path)
     dvc = [sys.executable, "-m", "dvc"]
     first = _run(dvc + ["repro"], tmp_path)
-    for stage in ("synthesize", "ingest", "render", "fit_objects"):
+    for stage in ("synthesize", "ingest", "render", "fit_objects", "fit_hand"):
         assert f"Running stage '{stage}'" in first
     objects = pq.read_table(tmp_path / "data/tables/objects.parquet")
     assert objects.num_rows == 3 and set(objects.column("source").to_pylist()) == {"embedded"}
@@ -62,9 +63,12 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     grasps = pq.read_table(tmp_path / "data/tables/grasps.parquet")
     assert grasps.num_rows == sum(1 for f in tries.column("sequence_file").to_pylist() if f) > 0
     views = pq.read_table(tmp_path / "data/renders/views.parquet")
-    assert views.num_rows == 3 * 4 + 2 * grasps.num_rows + 2 * 2
+    assert views.num_rows == 3 * 4 + 2 * grasps.num_rows + 4 * 2
     splats = pq.read_table(tmp_path / "data/splats/splats.parquet")
     assert splats.column("object_id").to_pylist() == objects.column("object_id").to_pylist()
     assert all((tmp_path / p).is_file() for p in splats.column("ply_path").to_pylist())
+    check = pq.read_table(tmp_path / "data/hand_splat/grasp_check.parquet")
+    assert check.num_rows == (views.column("kind").to_numpy(zero_copy_only=False) == "grasp").sum()
+    assert (tmp_path / "data/hand_splat/hand.ply").is_file()
     second = _run(dvc + ["repro"], tmp_path)
     assert "Running stage" not in second and "up to date" in second

@@ -19,3 +19,31 @@ def axis_angle_to_matrix(rotvec: Tensor) -> Tensor:  # [..., 3] -> [..., 3, 3]
     skew = torch.stack([zero, -z, y, z, zero, -x, -y, x, zero], -1).reshape(*rotvec.shape[:-1], 3, 3)
     eye = torch.eye(3, dtype=rotvec.dtype, device=rotvec.device).expand_as(skew)
     return eye + sinc[..., None] * skew + cosc[..., None] * (skew @ skew)
+
+
+def matrix_to_quaternion(matrix: Tensor) -> Tensor:  # [..., 3, 3] -> [..., 4] w, x, y, z with w >= 0
+    """Unit quaternions of rotation matrices, from the best-conditioned of the four closed forms."""
+    m = matrix
+    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
+    # 4 q_i^2 for i = w, x, y, z; the largest one is divided by (numerically safe, gradients finite)
+    sq = torch.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22], -1)
+    root = torch.sqrt(torch.clamp(sq, min=1e-12))  # 2 |q_i|
+    d21, d02, d10 = m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]
+    s21, s02, s10 = m[..., 2, 1] + m[..., 1, 2], m[..., 0, 2] + m[..., 2, 0], m[..., 1, 0] + m[..., 0, 1]
+    candidates = torch.stack([
+        torch.stack([root[..., 0] ** 2, d21, d02, d10], -1) / (2 * root[..., 0:1]),
+        torch.stack([d21, root[..., 1] ** 2, s10, s02], -1) / (2 * root[..., 1:2]),
+        torch.stack([d02, s10, root[..., 2] ** 2, s21], -1) / (2 * root[..., 2:3]),
+        torch.stack([d10, s02, s21, root[..., 3] ** 2], -1) / (2 * root[..., 3:4]),
+    ], -2)  # [..., 4, 4], row i computed from q_i
+    best = sq.argmax(-1, keepdim=True)[..., None].expand(*sq.shape[:-1], 1, 4)
+    q = torch.gather(candidates, -2, best).squeeze(-2)
+    return q * torch.where(q[..., :1] < 0, -1.0, 1.0)
+
+
+def quaternion_multiply(a: Tensor, b: Tensor) -> Tensor:  # [..., 4] w x y z, broadcast -> [..., 4]
+    """The Hamilton product a b (the rotation b, then a)."""
+    aw, ax, ay, az = a.unbind(-1)
+    bw, bx, by, bz = b.unbind(-1)
+    return torch.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                        aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], -1)

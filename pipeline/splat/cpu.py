@@ -53,15 +53,7 @@ class _Composite(torch.autograd.Function):
 
 def composite(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor, radii: Tensor,
               width: int, height: int) -> tuple[Tensor, Tensor]:
-    """Features [C, H, W, D] and alpha [C, H, W, 1] with the C++ kernel (reference.composite's contract).
-
-    means2d: Tensor,  # [C, N, 2]
-    conics: Tensor,  # [C, N, 3]
-    colors: Tensor,  # [C, N, D]
-    opacities: Tensor,  # [N] in [0, 1]
-    depths: Tensor,  # [C, N]
-    radii: Tensor,  # [C, N, 2] from reference.screen_radii
-    """
+    """Features [C, H, W, D] and alpha [C, H, W, 1] with the C++ kernel; arguments as reference.composite."""
     load_kernel()
     cams, dtype = means2d.shape[0], means2d.dtype
     out, alpha = _Composite.apply(means2d.contiguous(), conics.contiguous(), colors.contiguous(),

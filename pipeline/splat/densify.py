@@ -7,6 +7,7 @@ x the scene scale) or split in two samples, scaled by 1/1.6, when large; Gaussia
 prune_opacity or larger than large_scale x the scene scale are removed. New Gaussians start with zero
 Adam moments, as in gsplat. The optional opacity reset (every reset_every steps, to twice
 prune_opacity) is written as intended, without gsplat 1.5.3's precedence bug that never fires it.
+Face-bound Gaussians keep their face index through clones and splits; their scales are then local.
 """
 
 from __future__ import annotations
@@ -88,13 +89,15 @@ class Densifier:
 def _children(model: Gaussians, clone: Tensor, split: Tensor) -> dict[str, Tensor]:
     """Parameters of the Gaussians to add: exact copies of clone, two samples of each split one."""
     data = {name: getattr(model, name).data for name in NAMES}
+    if model.face_index is not None:
+        data["face_index"] = model.face_index
     copies = {name: value[clone] for name, value in data.items()}
     parent = {name: value[split].repeat(2, *[1] * (value.dim() - 1)) for name, value in data.items()}
     rot = quat_to_rotmat(parent["quats"])
     offsets = torch.einsum("nij,nj->ni", rot, parent["log_scales"].exp() * torch.randn_like(parent["means"]))
     parent["means"] = parent["means"] + offsets
     parent["log_scales"] = parent["log_scales"] - math.log(1.6)
-    return {name: torch.cat([copies[name], parent[name]]) for name in NAMES}
+    return {name: torch.cat([copies[name], parent[name]]) for name in data}
 
 
 def _edit(model: Gaussians, optimizer: torch.optim.Optimizer, keep: Tensor, born: dict[str, Tensor]) -> None:
@@ -117,6 +120,9 @@ def _edit(model: Gaussians, optimizer: torch.optim.Optimizer, keep: Tensor, born
         group["params"][0] = new
         if state:
             optimizer.state[new] = state
+    if model.face_index is not None:
+        kept = model.face_index[keep]
+        model.face_index = torch.cat([kept, born["face_index"]]) if born else kept
 
 
 def _reset_opacity(model: Gaussians, optimizer: torch.optim.Optimizer, ceiling: float) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -71,30 +72,49 @@ def _optimizer(model: Gaussians, s: FitSettings, scene_scale: float) -> torch.op
     return torch.optim.Adam(groups, eps=1e-15)
 
 
-def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, progress=None) -> FitLog:
-    """Optimise model in place on views, one random view per step; raises FitDiverged on NaN or inf."""
+Placement = Callable[[Gaussians, int], tuple[Tensor, Tensor, Tensor]]
+
+
+def world(model: Gaussians, view: int) -> tuple[Tensor, Tensor, Tensor]:
+    """Means [N, 3], quats [N, 4] and log-scales [N, 3] of world-space Gaussians, the same for every view."""
+    return model.means, model.quats, model.log_scales
+
+
+def _render_view(model: Gaussians, views: Views, k: int, s: FitSettings, place: Placement):
+    means, quats, log_scales = place(model, k)
+    width, height = views.size
+    return render(means, quats, log_scales, model.opacity_logits, model.sh, views.viewmats[k:k + 1],
+                  views.Ks[k:k + 1], width, height, torch.tensor(s.background), s.backend)
+
+
+def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, place: Placement = world,
+        penalty: Callable[[Gaussians], Tensor] | None = None, progress=None) -> FitLog:
+    """Optimise model in place on views, one random view per step; raises FitDiverged on NaN or inf.
+
+    place gives the Gaussians as seen in view k (world ones by default; posed face-bound ones for the
+    hand); penalty, if given, is added to the photometric loss.
+    """
     gen = torch.Generator().manual_seed(s.seed)
     torch.manual_seed(s.seed)
     optimizer = _optimizer(model, s, scene_scale)
     means_group = next(g for g in optimizer.param_groups if g["name"] == "means")
     decay = s.lr_means_final ** (1 / max(1, s.iterations))
     densifier = Densifier(s.densify, scene_scale)
-    background = torch.tensor(s.background)
-    width, height = views.size
     losses, start = [], time.perf_counter()
     for step in range(s.iterations):
         k = int(torch.randint(len(views), (1,), generator=gen))
-        out = render(model.means, model.quats, model.log_scales, model.opacity_logits, model.sh,
-                     views.viewmats[k:k + 1], views.Ks[k:k + 1], width, height, background, s.backend)
+        out = _render_view(model, views, k, s, place)
         out.means2d.retain_grad()
         loss = photometric_loss(out.rgb, views.images[k:k + 1])
+        if penalty is not None:
+            loss = loss + penalty(model)
         if not torch.isfinite(loss):
             raise FitDiverged(f"loss is {loss.item()} at step {step}")
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
         means_group["lr"] *= decay
-        densifier.observe(out, width, height)
+        densifier.observe(out, *views.size)
         densifier.step(step, model, optimizer)
         losses.append(loss.item())
         if progress is not None:
@@ -105,12 +125,10 @@ def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, prog
 
 
 @torch.no_grad()
-def evaluate(model: Gaussians, views: Views, s: FitSettings) -> tuple[Tensor, np.ndarray, np.ndarray]:
+def evaluate(model: Gaussians, views: Views, s: FitSettings,
+             place: Placement = world) -> tuple[Tensor, np.ndarray, np.ndarray]:
     """Renders [V, H, W, 3], PSNR [V] in dB and SSIM [V] on views."""
-    width, height = views.size
-    out = render(model.means, model.quats, model.log_scales, model.opacity_logits, model.sh, views.viewmats,
-                 views.Ks, width, height, torch.tensor(s.background), s.backend)
-    rgb = out.rgb.clamp(0, 1)
+    rgb = torch.cat([_render_view(model, views, k, s, place).rgb for k in range(len(views))]).clamp(0, 1)
     return rgb, psnr(rgb, views.images).numpy(), ssim(rgb, views.images).numpy()
 
 

@@ -17,12 +17,14 @@ NAMES = ("means", "quats", "log_scales", "opacity_logits", "sh0", "shN")
 
 class Gaussians(torch.nn.Module):
     """Gaussian parameters: means [N, 3], quats [N, 4], log_scales [N, 3], opacity_logits [N],
-    sh0 [N, 1, 3] and shN [N, K - 1, 3] (split as gsplat does, for their learning rates)."""
+    sh0 [N, 1, 3] and shN [N, K - 1, 3] (split as gsplat does, for their learning rates); face_index [N]
+    (a buffer, not trained) when the Gaussians are bound to mesh faces and the others are face-local."""
 
-    def __init__(self, **tensors: Tensor) -> None:
+    def __init__(self, face_index: Tensor | None = None, **tensors: Tensor) -> None:
         super().__init__()
         for name in NAMES:
             self.register_parameter(name, torch.nn.Parameter(tensors[name].detach().clone().contiguous()))
+        self.register_buffer("face_index", None if face_index is None else torch.as_tensor(face_index).long())
 
     def __len__(self) -> int:
         return self.means.shape[0]

@@ -42,10 +42,18 @@ class Splats:
     sh: np.ndarray  # [N, K, 3] spherical-harmonic coefficients, K = (degree + 1)^2
     normals: np.ndarray  # [N, 3] (unused by renderers, kept for round trips)
     extras: dict[str, np.ndarray] = field(default_factory=dict)  # name -> [N] extra properties
+    comments: dict[str, str] = field(default_factory=dict)  # header lines "comment key=value"
 
     @property
     def degree(self) -> int:
         return int(round(np.sqrt(self.sh.shape[1]))) - 1
+
+
+def _comments(raw: bytes) -> dict[str, str]:
+    """The header's "comment key=value" lines (other comments are ignored)."""
+    head = raw[: raw.find(b"end_header")].decode("ascii", errors="replace").splitlines()
+    pairs = [ln[len("comment "):].split("=", 1) for ln in head if ln.startswith("comment ") and "=" in ln]
+    return {k.strip(): v.strip() for k, v in pairs}
 
 
 def _header(raw: bytes) -> tuple[str, int, list[tuple[str, str]], int]:
@@ -128,7 +136,7 @@ def read_ply(path: Path) -> Splats:
                   log_scales=cols([f"scale_{i}" for i in range(3)]), opacity_logits=_checked(data, path), sh=sh,
                   normals=cols(["nx", "ny", "nz"]) if "nx" in names else np.zeros((count, 3), np.float32),
                   extras={n: data[n].astype(data[n].dtype.newbyteorder("=")) for n in names
-                          if n not in _known(rest)})
+                          if n not in _known(rest)}, comments=_comments(raw))
 
 
 _PLY_TYPE = {"f4": "float", "f8": "double", "i4": "int", "u4": "uint", "i2": "short", "u2": "ushort",
@@ -153,7 +161,9 @@ def write_ply(splats: Splats, path: Path) -> None:
     data = np.empty(n, dtype)
     for name in dtype.names:
         data[name] = columns[name]
-    header = ["ply", "format binary_little_endian 1.0", f"element vertex {n}"]
+    header = ["ply", "format binary_little_endian 1.0"]
+    header += [f"comment {key}={value}" for key, value in sorted(splats.comments.items())]
+    header += [f"element vertex {n}"]
     header += [f"property {_PLY_TYPE[t[1:]]} {name}" for name, t in types.items()]
     buf = io.BytesIO()
     buf.write(("\n".join(header + ["end_header"]) + "\n").encode("ascii"))

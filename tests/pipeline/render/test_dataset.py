@@ -3,38 +3,24 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-import pytest
 from PIL import Image
 
 from pipeline import camera
-from pipeline.grasp.dataset import synthesize_dataset
-from pipeline.grasp.optimize import GraspModel
-from pipeline.grasp.synthesize import SynthSettings
-from pipeline.ingest.dataset import Rejects, ingest
-from pipeline.objects.catalog import write_catalog
 from pipeline.render.dataset import RenderSettings, render_dataset
 from pipeline.render.images import read_depth
 
 SETTINGS = RenderSettings(size=64, object_views=8, heldout_every=4, grasp_views=2, hand_poses=4, hand_views=2)
 
 
-@pytest.fixture(scope="module")
-def tables_in(tmp_path_factory, open_hand):
-    root = tmp_path_factory.mktemp("render")
-    write_catalog(root, 1, seed=0, texture_size=16)
-    synthesize_dataset(root, GraspModel(open_hand), SynthSettings(attempts=1), root, Rejects("synthesize"))
-    return root, ingest(root, "original", None, "auto", open_hand, 0.005, 0.2, root)
-
-
-def _render(tables_in, open_hand, out: Path, objects=None):
-    root, t = tables_in
+def _render(one_object_dataset, open_hand, out: Path, objects=None):
+    root, t = one_object_dataset
     return render_dataset(objects if objects is not None else t.objects, t.grasps, t.sequences, open_hand, SETTINGS,
                           out, root)
 
 
-def test_views_table_and_files(tables_in, open_hand, tmp_path):
-    views, poses, rejects = _render(tables_in, open_hand, tmp_path)
-    root = tables_in[0]
+def test_views_table_and_files(one_object_dataset, open_hand, tmp_path):
+    views, poses, rejects = _render(one_object_dataset, open_hand, tmp_path)
+    root = one_object_dataset[0]
     assert rejects.num_rows == 0
     kinds = views.to_pandas().kind.value_counts().to_dict()
     assert kinds == {"object": 8, "input": 1, "grasp": 2, "hand": 8}
@@ -53,10 +39,10 @@ def test_views_table_and_files(tables_in, open_hand, tmp_path):
     assert 2 in np.asarray(Image.open(root / grasp_view.mask_path))  # the hand is there
 
 
-def test_hand_starts_in_the_bottom_right_quadrant_of_the_input_image(tables_in, open_hand, tmp_path):
-    views, _, _ = _render(tables_in, open_hand, tmp_path)
-    grasps = tables_in[1].grasps.to_pylist()
-    seqs = tables_in[1].sequences.to_pandas()
+def test_hand_starts_in_the_bottom_right_quadrant_of_the_input_image(one_object_dataset, open_hand, tmp_path):
+    views, _, _ = _render(one_object_dataset, open_hand, tmp_path)
+    grasps = one_object_dataset[1].grasps.to_pylist()
+    seqs = one_object_dataset[1].sequences.to_pandas()
     for view in views.to_pandas().query("kind == 'input'").itertuples():
         first = seqs[(seqs.sequence_id == view.grasp_id) & (seqs.frame == 0)].iloc[0]
         wrist = np.asarray(first.hand_trans) + open_hand.rest_joints()[0] - np.asarray(first.object_trans)
@@ -66,29 +52,29 @@ def test_hand_starts_in_the_bottom_right_quadrant_of_the_input_image(tables_in, 
     assert grasps
 
 
-def test_same_params_give_same_bytes(tables_in, open_hand, tmp_path):
+def test_same_params_give_same_bytes(one_object_dataset, open_hand, tmp_path):
     digests = []
     for run in ("a", "b"):
-        _render(tables_in, open_hand, tmp_path / run)
+        _render(one_object_dataset, open_hand, tmp_path / run)
         digests.append({p.relative_to(tmp_path / run).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
                         for p in sorted((tmp_path / run).rglob("*.png"))})
     assert digests[0] == digests[1] and len(digests[0]) == 3 * (11 + 8) + 1  # views and the object's sheet
 
 
-def test_a_broken_mesh_lands_in_rejects(tables_in, open_hand, tmp_path):
-    root, t = tables_in
+def test_a_broken_mesh_lands_in_rejects(one_object_dataset, open_hand, tmp_path):
+    root, t = one_object_dataset
     broken = root / "object_dataset" / "large" / "broken" / "broken.obj"
     broken.parent.mkdir(parents=True, exist_ok=True)
     broken.write_text("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     row = {**t.objects.to_pylist()[0], "object_id": "broken", "mesh_path": broken.relative_to(root).as_posix()}
     objects = pa.concat_tables([t.objects, pa.Table.from_pylist([row], schema=t.objects.schema)])
-    views, _, rejects = _render(tables_in, open_hand, tmp_path, objects)
+    views, _, rejects = _render(one_object_dataset, open_hand, tmp_path, objects)
     assert rejects.to_pylist()[0]["item"] == "broken" and "NaN" in rejects.to_pylist()[0]["reason"]
     assert views.num_rows == 11 + 8  # the good object and the hand still rendered
 
 
-def test_worker_processes_give_the_same_views(tables_in, open_hand, tmp_path):
-    root, t = tables_in
+def test_worker_processes_give_the_same_views(one_object_dataset, open_hand, tmp_path):
+    root, t = one_object_dataset
     copy = {**t.objects.to_pylist()[0], "object_id": "box_copy"}
     objects = pa.concat_tables([t.objects, pa.Table.from_pylist([copy], schema=t.objects.schema)])
     one = render_dataset(objects, t.grasps, t.sequences, open_hand, SETTINGS, tmp_path / "one", root)[0]

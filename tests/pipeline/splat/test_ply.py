@@ -94,3 +94,10 @@ def test_crlf_headers_and_comments_are_read(tmp_path):
     head = head.replace(b"\n", b"\r\n").replace(b"ply\r\n", b"ply\r\ncomment made by another tool\r\n", 1)
     (tmp_path / "crlf.ply").write_bytes(head + b"end_header\r\n" + body)
     np.testing.assert_array_equal(read_ply(tmp_path / "crlf.ply").sh, s.sh)
+
+
+def test_key_value_comments_round_trip(tmp_path):
+    s = _splats(n=3)
+    s.comments = {"hand_asset_sha256": "ab12", "bound_to": "open hand"}
+    write_ply(s, tmp_path / "a.ply")
+    assert read_ply(tmp_path / "a.ply").comments == s.comments
