@@ -47,3 +47,16 @@ def quaternion_multiply(a: Tensor, b: Tensor) -> Tensor:  # [..., 4] w x y z, br
     bw, bx, by, bz = b.unbind(-1)
     return torch.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
                         aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], -1)
+
+
+def rotation_6d_to_matrix(d6: Tensor) -> Tensor:  # [..., 6] -> [..., 3, 3]
+    """Zhou et al.'s continuous representation: two columns, orthonormalised by Gram-Schmidt."""
+    a1, a2 = d6[..., :3], d6[..., 3:]
+    b1 = torch.nn.functional.normalize(a1, dim=-1)
+    b2 = torch.nn.functional.normalize(a2 - (b1 * a2).sum(-1, keepdim=True) * b1, dim=-1)
+    return torch.stack([b1, b2, torch.linalg.cross(b1, b2)], -1)
+
+
+def matrix_to_rotation_6d(matrix: Tensor) -> Tensor:  # [..., 3, 3] -> [..., 6]
+    """The first two columns of rotation matrices, the inverse of rotation_6d_to_matrix."""
+    return torch.cat([matrix[..., :, 0], matrix[..., :, 1]], -1)
