@@ -14,8 +14,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from pipeline.hand.rotations import matrix_to_quaternion
-from pipeline.splat.brute import quat_to_rotmat
+from pipeline.hand.rotations import matrix_to_quaternion, quaternion_multiply
 
 
 @dataclass(frozen=True)
@@ -53,9 +52,10 @@ def pose_gaussians(frames: FaceFrames, face_index: Tensor, means: Tensor, quats:
     log_scales: Tensor,  # [G, 3] local, in units of k
     """
     centre, rot, k = frames.centres[:, face_index], frames.rotations[:, face_index], frames.scales[:, face_index]
-    posed_means = centre + k[..., None] * torch.einsum("bgij,gj->bgi", rot, means)
-    posed_rot = rot @ quat_to_rotmat(quats)[None]
-    return posed_means, matrix_to_quaternion(posed_rot), log_scales[None] + torch.log(k)[..., None]
+    posed_means = centre + k[..., None] * (rot * means[None, :, None, :]).sum(-1)
+    face_quats = matrix_to_quaternion(frames.rotations)[:, face_index]  # per face, then gathered: cheaper
+    posed_quats = quaternion_multiply(face_quats, torch.nn.functional.normalize(quats, dim=-1)[None])
+    return posed_means, posed_quats, log_scales[None] + torch.log(k)[..., None]
 
 
 def local_coordinates(frames: FaceFrames, face_index: Tensor, points: Tensor) -> Tensor:
