@@ -98,3 +98,57 @@ stages:
       - fit_hand
     outs:
       - ${fit_hand.out_dir}
+  train:
+    foreach:  # the paper's Table I variants, at the embedded default's size
+      full: {photometric: true, input_size: 128, stride: 7, pose_transl: true}
+      no_photometric: {photometric: false, input_size: 128, stride: 7, pose_transl: true}
+      input_64: {photometric: true, input_size: 64, stride: 7, pose_transl: true}
+      stride_14: {photometric: true, input_size: 128, stride: 14, pose_transl: true}
+      no_pose_transl: {photometric: true, input_size: 128, stride: 7, pose_transl: false}
+    do:
+      cmd: >-
+        python -m stages.train train.variant=${key} train.photometric=${item.photometric}
+        train.input_size=${item.input_size} train.stride=${item.stride} train.pose_transl=${item.pose_transl}
+      deps:
+        - stages/train.py
+        - stages/_cli.py
+        - pipeline/model
+        - pipeline/handsplat
+        - pipeline/splat
+        - pipeline/hand
+        - ${ingest.out_dir}
+        - ${render.out_dir}
+        - ${fit_objects.out_dir}
+        - ${fit_hand.out_dir}
+      params:
+        - hand
+        - train
+      outs:
+        - ${train.models_dir}/${key}
+      metrics:
+        - ${train.live_dir}/${key}/metrics.json:
+            cache: false
+      plots:
+        - ${train.live_dir}/${key}/plots/metrics:
+            cache: false
+            x: step
+  evaluate:
+    foreach: [full, no_photometric, input_64, stride_14, no_pose_transl]
+    do:
+      cmd: python -m stages.evaluate evaluate.variant=${item}
+      deps:
+        - stages/evaluate.py
+        - stages/_cli.py
+        - pipeline/model
+        - ${ingest.out_dir}
+        - ${render.out_dir}
+        - ${train.models_dir}/${item}
+      params:
+        - hand
+        - train
+        - evaluate
+      outs:
+        - ${evaluate.predictions_dir}/${item}.parquet
+      metrics:
+        - ${evaluate.metrics_dir}/${item}.json:
+            cache: false

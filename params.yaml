@@ -56,3 +56,31 @@ fit_hand:
   iterations: 1000
   backend: auto                 # auto | cpu | gsplat | reference
   seed: 0
+train:
+  variant: full                 # set per variant by dvc.yaml (foreach); models/<variant>/, dvclive/<variant>/
+  tables_dir: data/tables
+  renders_dir: data/renders
+  splats_dir: data/splats
+  hand_ply: data/hand_splat/hand.ply
+  models_dir: models
+  live_dir: dvclive
+  dinov2_checkpoint: ""         # DINOv2 .pth or .safetensors; empty: $GRASPLAT_DINOV2, or the small trainable CNN
+  zeroshot_family: torus        # generated family held out as the zero-shot set when there is no YCB
+  input_size: 128               # input image edge (the paper: 512; ablation 224)
+  stride: 7                     # ViT patch stride 7 or 14 (the small CNN: 8 or 16)
+  photometric: true             # add the 3DGS photometric loss (alpha schedule)
+  pose_transl: true             # keep L_pose and L_transl
+  epochs: 8
+  batch_size: 8
+  lr: 0.001                     # the paper: 1e-5 for its pretrained DINOv2; raised for the small default
+  weight_decay: 0.01
+  lr_step: 3                    # epochs between learning-rate decays (x lr_gamma)
+  lr_gamma: 0.7
+  render_size: 48               # photometric loss resolution (grasp views downsampled)
+  photometric_samples: 4        # batch members rendered for the photometric loss per step
+  seed: 0
+  backend: auto
+evaluate:
+  variant: full
+  predictions_dir: data/predictions
+  metrics_dir: metrics

@@ -165,6 +165,27 @@ GRASP_CHECK = _schema("grasp_check", "Grasp views re-rendered from 3DGS: the fit
     _f("ssim", pa.float32(), "SSIM of the same pair"),
 ], ["view_id"])
 
+PREDICTIONS = _schema("predictions", "One row per grasp and method: predicted and ground-truth MANO parameters "
+                      "and joints, in the input camera's frame (OpenCV axes), with the per-grasp errors.", [
+    _f("method", pa.string(), "model | mean (training-set mean grasp) | retrieval (nearest training image)"),
+    _f("variant", pa.string(), "the trained variant (the baselines use its backbone and split)"),
+    _f("grasp_id", pa.string(), "sequence_id of the grasp"),
+    _f("object_id", pa.string(), "object grasped"),
+    _f("split", pa.string(), "test | zeroshot"),
+    _f("pred_global_orient", vec(3), "predicted MANO global rotation, axis-angle", "rad"),
+    _f("gt_global_orient", vec(3), "ground-truth MANO global rotation, axis-angle", "rad"),
+    _f("pred_hand_pose", vec(45), "predicted joint rotations, axis-angle minus hands_mean (the grasps table's "
+       "convention)", "rad"),
+    _f("gt_hand_pose", vec(45), "ground-truth joint rotations, same convention", "rad"),
+    _f("pred_transl", vec(3), "predicted MANO translation", "m"),
+    _f("gt_transl", vec(3), "ground-truth MANO translation", "m"),
+    _f("pred_joints", vec(63), "predicted 21 joints x (x, y, z), MANO order then tips", "m"),
+    _f("gt_joints", vec(63), "ground-truth 21 joints", "m"),
+    _f("mje_cm", pa.float32(), "mean joint error over the 21 joints", "cm"),
+    _f("rre_deg", pa.float32(), "geodesic wrist-rotation error", "deg"),
+    _f("transl_cm", pa.float32(), "wrist translation error", "cm"),
+], ["method", "split", "grasp_id"])
+
 HAND_POSES = _schema("hand_poses", "Hand poses rendered alone for the hand model's 3DGS fit.", [
     _f("pose_id", pa.int32(), "pose index"),
     _f("source", pa.string(), "open | grasp | random (synergy samples inside the joint limits)"),

@@ -17,6 +17,8 @@ def table_dir(tmp_path_factory, graspxl_example, open_hand):
     result = ingest(graspxl_example, "original", None, "auto", open_hand, 0.005, 0.2, graspxl_example)
     for name in ("objects", "sequences", "grasps", "rejects"):
         tables.write_table(getattr(result, name), root / "data" / "tables" / f"{name}.parquet")
+    empty = tables.build_table(tables.PREDICTIONS, tables.rows_to_columns(tables.PREDICTIONS, []))
+    tables.write_table(empty, root / "data" / "predictions" / "full.parquet")
     return root
 
 

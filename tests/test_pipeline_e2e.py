@@ -1,5 +1,6 @@
 """The whole `dvc repro`, at tiny sizes, in a temporary copy of the project."""
 
+import json
 import os
 import shutil
 import subprocess
@@ -16,7 +17,8 @@ TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "ret
         "render": {"size": 32, "object_views": 4, "heldout_every": 4, "grasp_views": 1, "hand_poses": 4,
                    "hand_views": 2},
         "fit_objects": {"gaussians": 600, "iterations": 30, "sh_degree": 1},
-        "fit_hand": {"per_face": 1, "iterations": 30}}
+        "fit_hand": {"per_face": 1, "iterations": 30},
+        "train": {"epochs": 2, "batch_size": 4, "input_size": 32, "render_size": 16, "photometric_samples": 1}}
 
 
 def _copy_project(dest: Path) -> None:
@@ -54,7 +56,8 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
         _run(args, tmp_path)
     dvc = [sys.executable, "-m", "dvc"]
     first = _run(dvc + ["repro"], tmp_path)
-    for stage in ("synthesize", "ingest", "render", "fit_objects", "fit_hand"):
+    for stage in ("synthesize", "ingest", "render", "fit_objects", "fit_hand", "train@full", "train@no_photometric",
+                  "evaluate@full", "evaluate@stride_14"):
         assert f"Running stage '{stage}'" in first
     objects = pq.read_table(tmp_path / "data/tables/objects.parquet")
     assert objects.num_rows == 3 and set(objects.column("source").to_pylist()) == {"embedded"}
@@ -70,5 +73,8 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     check = pq.read_table(tmp_path / "data/hand_splat/grasp_check.parquet")
     assert check.num_rows == (views.column("kind").to_numpy(zero_copy_only=False) == "grasp").sum()
     assert (tmp_path / "data/hand_splat/hand.ply").is_file()
+    metrics = json.loads((tmp_path / "metrics/full.json").read_text())
+    assert "small trainable CNN" in metrics["backbone"]
+    assert (tmp_path / "dvclive/full/metrics.json").is_file()
     second = _run(dvc + ["repro"], tmp_path)
     assert "Running stage" not in second and "up to date" in second

@@ -60,3 +60,12 @@ def rotation_6d_to_matrix(d6: Tensor) -> Tensor:  # [..., 6] -> [..., 3, 3]
 def matrix_to_rotation_6d(matrix: Tensor) -> Tensor:  # [..., 3, 3] -> [..., 6]
     """The first two columns of rotation matrices, the inverse of rotation_6d_to_matrix."""
     return torch.cat([matrix[..., :, 0], matrix[..., :, 1]], -1)
+
+
+def matrix_to_axis_angle(matrix: Tensor) -> Tensor:  # [..., 3, 3] -> [..., 3]
+    """Axis-angle vectors (angle in [0, pi]) of rotation matrices, through unit quaternions."""
+    q = matrix_to_quaternion(matrix)
+    sin_half = q[..., 1:].norm(dim=-1, keepdim=True)
+    angle = 2 * torch.atan2(sin_half, q[..., :1])
+    scale = torch.where(sin_half > 1e-8, angle / sin_half.clamp_min(1e-12), torch.full_like(angle, 2.0))
+    return q[..., 1:] * scale

@@ -36,7 +36,8 @@ def _hugging_face_v4_layout(state):
                         e + f"attention.output.dense.{kind}": state[b + f"attn.proj.{kind}"]})
             for part in ("norm1", "norm2", "mlp.fc1", "mlp.fc2"):
                 out[e + f"{part}.{kind}"] = state[b + f"{part}.{kind}"]
-        out[e + "layer_scale1.lambda1"], out[e + "layer_scale2.lambda1"] = state[b + "ls1.gamma"], state[b + "ls2.gamma"]
+        out[e + "layer_scale1.lambda1"] = state[b + "ls1.gamma"]
+        out[e + "layer_scale2.lambda1"] = state[b + "ls2.gamma"]
     return out
 
 

@@ -1,0 +1,106 @@
+"""Training examples from the dataset tables: input images and the grasps' MANO parameters in the
+input camera's frame, plus the predefined grasp views the photometric loss draws from."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import torch
+from PIL import Image
+from torch import Tensor
+
+from pipeline.hand.rotations import axis_angle_to_matrix
+
+
+@dataclass
+class Examples:
+    """N grasps: the input image and the hand in the input camera's frame (OpenCV axes)."""
+
+    grasp_ids: list[str]
+    object_ids: list[str]
+    images: Tensor  # [N, 3, S, S] in [0, 1]
+    wrist_rot: Tensor  # [N, 3, 3] MANO global rotation, camera frame
+    hand_pose: Tensor  # [N, 45] the grasps table's convention (minus hands_mean)
+    betas: Tensor  # [N, 10]
+    transl: Tensor  # [N, 3] MANO translation, camera frame (the wrist is at transl + J0)
+    wrist_offset: Tensor  # [N, 3] J0 of the rest hand with these betas
+    cam_to_object: Tensor  # [N, 4, 4] the input camera in the object's frame
+
+    def __len__(self) -> int:
+        return len(self.grasp_ids)
+
+    def subset(self, index: list[int]) -> "Examples":
+        pick = lambda t: t[index]  # noqa: E731
+        return Examples([self.grasp_ids[i] for i in index], [self.object_ids[i] for i in index],
+                        *(pick(getattr(self, f)) for f in ("images", "wrist_rot", "hand_pose", "betas", "transl",
+                                                            "wrist_offset", "cam_to_object")))
+
+
+def _image(path: Path, size: int) -> np.ndarray:
+    return np.asarray(Image.open(path).convert("RGB").resize((size, size), Image.BILINEAR), np.float32) / 255
+
+
+def to_camera(rot_obj: Tensor, transl_obj: Tensor, wrist_offset: Tensor, cam_to_object: Tensor) -> tuple:
+    """MANO global rotation [N, 3, 3] and translation [N, 3] from the object frame to the camera frame.
+
+    MANO rotates about the wrist J0, so the translation moves with the wrist: t' = R_c (J0 + t) + t_c - J0.
+    """
+    w2c = torch.linalg.inv(cam_to_object)
+    rc, tc = w2c[:, :3, :3], w2c[:, :3, 3]
+    wrist = torch.einsum("nij,nj->ni", rc, wrist_offset + transl_obj) + tc
+    return rc @ rot_obj, wrist - wrist_offset
+
+
+def to_object(rot_cam: Tensor, transl_cam: Tensor, wrist_offset: Tensor, cam_to_object: Tensor) -> tuple:
+    """The inverse of to_camera: camera-frame MANO rotation and translation back in the object frame."""
+    rc, tc = cam_to_object[:, :3, :3], cam_to_object[:, :3, 3]
+    wrist = torch.einsum("nij,nj->ni", rc, wrist_offset + transl_cam) + tc
+    return rc @ rot_cam, wrist - wrist_offset
+
+
+def load_examples(grasps: pa.Table, views: pa.Table, size: int, base: Path) -> Examples:
+    """Every grasp that has an input view, with its image resized to size x size, sorted by grasp id."""
+    inputs = {r["grasp_id"]: r for r in views.to_pylist() if r["kind"] == "input"}
+    rows = sorted((g for g in grasps.to_pylist() if g["sequence_id"] in inputs), key=lambda g: g["sequence_id"])
+    if not rows:
+        raise ValueError("no grasp has an input view: run the render stage first")
+    f = lambda key: torch.as_tensor(np.asarray([g[key] for g in rows], np.float32))  # noqa: E731
+    c2w = torch.as_tensor(np.asarray([inputs[g["sequence_id"]]["camera_to_world"] for g in rows],
+                                     np.float32)).reshape(-1, 4, 4)
+    offset = f("wrist") - f("hand_trans")
+    rot, transl = to_camera(axis_angle_to_matrix(f("hand_rot")), f("hand_trans"), offset, c2w)
+    images = np.stack([_image(base / inputs[g["sequence_id"]]["image_path"], size) for g in rows])
+    return Examples([g["sequence_id"] for g in rows], [g["object_id"] for g in rows],
+                    torch.as_tensor(images).permute(0, 3, 1, 2).contiguous(), rot, f("hand_pose"), f("betas"),
+                    transl, offset, c2w)
+
+
+@dataclass
+class GraspViews:
+    """The predefined hand + object views of each grasp, for the photometric loss (object frame)."""
+
+    images: dict[str, Tensor]  # grasp id -> [V, R, R, 3] at the loss's resolution
+    viewmats: dict[str, Tensor]  # [V, 4, 4] world-to-camera
+    Ks: dict[str, Tensor]  # [V, 3, 3] scaled to the loss's resolution
+
+
+def load_grasp_views(views: pa.Table, grasp_ids: list[str], size: int, base: Path) -> GraspViews:
+    """Each grasp's grasp views, resized to size x size (intrinsics scaled alike)."""
+    out = GraspViews({}, {}, {})
+    wanted = set(grasp_ids)
+    by_grasp: dict[str, list[dict]] = {}
+    for r in views.to_pylist():
+        if r["kind"] == "grasp" and r["grasp_id"] in wanted:
+            by_grasp.setdefault(r["grasp_id"], []).append(r)
+    for gid, rows in by_grasp.items():
+        rows.sort(key=lambda r: r["view_id"])
+        scale = size / rows[0]["width"]
+        out.images[gid] = torch.as_tensor(np.stack([_image(base / r["image_path"], size) for r in rows]))
+        c2w = torch.as_tensor(np.asarray([r["camera_to_world"] for r in rows], np.float32)).reshape(-1, 4, 4)
+        out.viewmats[gid] = torch.linalg.inv(c2w)
+        out.Ks[gid] = torch.stack([torch.tensor([[fx * scale, 0, cx * scale], [0, fy * scale, cy * scale], [0, 0, 1]])
+                                   for fx, fy, cx, cy in (r["intrinsics"] for r in rows)])
+    return out

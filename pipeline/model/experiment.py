@@ -1,0 +1,145 @@
+"""Training and evaluating a named variant end to end: data, backbone choice, feature cache, baselines."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import torch
+from torch import Tensor
+
+from pipeline import tables
+from pipeline.hand import HandAsset, HandLayer
+from pipeline.hand.rotations import axis_angle_to_matrix, matrix_to_axis_angle
+from pipeline.handsplat.model import from_splats
+from pipeline.model.backbone import BackboneChoice, build_backbone
+from pipeline.model.data import Examples, load_examples
+from pipeline.model.head import HeadConfig
+from pipeline.model.metrics import (mean_joint_error_cm, nearest_neighbours, project_to_rotation, rotation_error_deg,
+                                    translation_error_cm)
+from pipeline.model.regressor import GraspRegressor, Prediction
+from pipeline.splat.gaussians import Gaussians
+from pipeline.splat.ply import read_ply
+
+
+@dataclass(frozen=True)
+class Split:
+    """Example indices of the training, test and zero-shot sets."""
+
+    train: list[int]
+    test: list[int]
+    zeroshot: list[int]
+
+
+def split_examples(e: Examples, grasps: pa.Table, zeroshot_family: str) -> Split:
+    """Train/test by the objects' split; YCB objects, or else the named generated family, are zero-shot."""
+    split_of = {g["sequence_id"]: g["split"] for g in grasps.to_pylist()}
+    source = [split_of[g] for g in e.grasp_ids]
+    has_ycb = "zeroshot" in source
+    zero = [i for i, s in enumerate(source) if s == "zeroshot" or
+            (not has_ycb and zeroshot_family and e.object_ids[i].startswith(zeroshot_family + "_"))]
+    train = [i for i, s in enumerate(source) if s == "train" and i not in zero]
+    test = [i for i, s in enumerate(source) if s == "test" and i not in zero]
+    return Split(train, test, zero)
+
+
+def build_model(e: Examples, train: list[int], checkpoint: str | None, stride: int,
+                head: HeadConfig = HeadConfig(), seed: int = 0) -> tuple[GraspRegressor, BackboneChoice]:
+    """The regressor, initialised from seed, with translation statistics of the training examples."""
+    torch.manual_seed(seed)
+    backbone, choice = build_backbone(checkpoint, stride)
+    t = e.transl[train]
+    return GraspRegressor(backbone, head, t.mean(0), t.std(0).clamp_min(1e-4)), choice
+
+
+@torch.no_grad()
+def cached_inputs(model: GraspRegressor, images: Tensor, frozen: bool, batch: int = 16) -> Tensor:
+    """Backbone features once per image when the backbone is frozen (the feature cache), else the images."""
+    if not frozen:
+        return images
+    return torch.cat([model.backbone(images[i:i + batch]) for i in range(0, len(images), batch)])
+
+
+def load_models(splats: pa.Table, hand_ply: Path, asset: HandAsset, base: Path) -> tuple[Gaussians, dict]:
+    """The fitted hand model and every fitted object model, for the photometric loss."""
+    hand = from_splats(read_ply(hand_ply), asset, str(hand_ply))
+    objects = {r["object_id"]: Gaussians.from_splats(read_ply(base / r["ply_path"])) for r in splats.to_pylist()}
+    return hand.requires_grad_(False), {k: v.requires_grad_(False) for k, v in objects.items()}
+
+
+@torch.no_grad()
+def predict(model: GraspRegressor, inputs: Tensor, frozen: bool) -> tuple[Prediction, float]:
+    """Predictions for all inputs and the median seconds per image (one image at a time)."""
+    model.eval()
+    times, preds = [], []
+    for i in range(len(inputs)):
+        start = time.perf_counter()
+        x = inputs[i:i + 1]
+        preds.append(model.from_features(x) if frozen else model(x))
+        times.append(time.perf_counter() - start)
+    cat = lambda name: torch.cat([getattr(p, name) for p in preds])  # noqa: E731
+    return Prediction(*(cat(n) for n in ("wrist_rot", "joint_rots", "transl", "transl_norm", "joints2d"))), float(
+        np.median(times))
+
+
+def mean_grasp(e: Examples, train: list[int], layer: HandLayer, count: int) -> Prediction:
+    """The training-set mean grasp (chordal means of rotations, mean translation), repeated count times."""
+    joints = axis_angle_to_matrix((e.hand_pose[train] + layer.hands_mean).reshape(-1, 15, 3))
+    wrist = project_to_rotation(e.wrist_rot[train].mean(0))
+    joint_rots = project_to_rotation(joints.mean(0))
+    transl = e.transl[train].mean(0)
+    rep = lambda t: t.expand(count, *t.shape).clone()  # noqa: E731
+    return Prediction(rep(wrist), rep(joint_rots), rep(transl), torch.zeros(count, 3), torch.zeros(count, 21, 2))
+
+
+def retrieval(e: Examples, train: list[int], query: list[int], feats: Tensor, layer: HandLayer) -> Prediction:
+    """Each query takes the grasp of the training image nearest by mean-pooled backbone feature."""
+    pooled = feats.mean((1, 2))
+    nn_idx = torch.as_tensor(train)[nearest_neighbours(pooled[train], pooled[query])]
+    joints = axis_angle_to_matrix((e.hand_pose[nn_idx] + layer.hands_mean).reshape(-1, 15, 3))
+    return Prediction(e.wrist_rot[nn_idx], joints, e.transl[nn_idx], torch.zeros(len(query), 3),
+                      torch.zeros(len(query), 21, 2))
+
+
+def score_rows(method: str, variant: str, e: Examples, index: list[int], split: str, p: Prediction,
+               layer: HandLayer) -> list[dict]:
+    """predictions-table rows of one method on one set, with per-grasp errors."""
+    with torch.no_grad():
+        gt = layer(e.wrist_rot[index], e.hand_pose[index], e.betas[index], e.transl[index]).joints21
+        pred = layer(p.wrist_rot, p.joint_rots, e.betas[index], p.transl).joints21
+    mje = mean_joint_error_cm(pred, gt)
+    rre = rotation_error_deg(p.wrist_rot, e.wrist_rot[index])
+    te = translation_error_cm(p.transl, e.transl[index])
+    pose = (matrix_to_axis_angle(p.joint_rots).reshape(-1, 45) - layer.hands_mean).numpy()
+    rows = []
+    for k, i in enumerate(index):
+        rows.append({"method": method, "variant": variant, "grasp_id": e.grasp_ids[i], "object_id": e.object_ids[i],
+                     "split": split, "pred_global_orient": matrix_to_axis_angle(p.wrist_rot[k]).numpy(),
+                     "gt_global_orient": matrix_to_axis_angle(e.wrist_rot[i]).numpy(), "pred_hand_pose": pose[k],
+                     "gt_hand_pose": e.hand_pose[i].numpy(), "pred_transl": p.transl[k].numpy(),
+                     "gt_transl": e.transl[i].numpy(), "pred_joints": pred[k].reshape(-1).numpy(),
+                     "gt_joints": gt[k].reshape(-1).numpy(), "mje_cm": float(mje[k]), "rre_deg": float(rre[k]),
+                     "transl_cm": float(te[k])})
+    return rows
+
+
+def summary(rows: list[dict]) -> dict:
+    """Mean MJE, RRE and translation error per (method, split)."""
+    out: dict = {}
+    for r in rows:
+        out.setdefault(f"{r['method']}/{r['split']}", []).append(r)
+    return {key: {"grasps": len(v), "mje_cm": float(np.mean([r["mje_cm"] for r in v])),
+                  "rre_deg": float(np.mean([r["rre_deg"] for r in v])),
+                  "transl_cm": float(np.mean([r["transl_cm"] for r in v]))} for key, v in sorted(out.items())}
+
+
+def predictions_table(rows: list[dict]) -> pa.Table:
+    return tables.build_table(tables.PREDICTIONS, tables.rows_to_columns(tables.PREDICTIONS, rows))
+
+
+def examples_from_tables(tables_dir: Path, renders_dir: Path, size: int, base: Path) -> tuple[Examples, pa.Table]:
+    grasps = tables.read_table(tables_dir / "grasps.parquet")
+    return load_examples(grasps, tables.read_table(renders_dir / "views.parquet"), size, base), grasps

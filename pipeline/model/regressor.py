@@ -1,0 +1,42 @@
+"""The grasp regressor: backbone features -> head -> MANO rotations and a de-normalised translation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from torch import Tensor, nn
+
+from pipeline.hand.rotations import rotation_6d_to_matrix
+from pipeline.model.head import GraspHead, HeadConfig
+
+
+@dataclass
+class Prediction:
+    """A batch of predicted grasps in the input camera's frame."""
+
+    wrist_rot: Tensor  # [B, 3, 3]
+    joint_rots: Tensor  # [B, 15, 3, 3] absolute joint rotations (hands_mean included)
+    transl: Tensor  # [B, 3] MANO translation, metres
+    transl_norm: Tensor  # [B, 3] as the network output it
+    joints2d: Tensor  # [B, 21, 2] feature-map cells
+
+
+class GraspRegressor(nn.Module):
+    """backbone (frozen or trainable) + head; translation de-normalised with the training split's statistics."""
+
+    def __init__(self, backbone: nn.Module, head: HeadConfig, transl_mean: Tensor, transl_std: Tensor) -> None:
+        super().__init__()
+        self.backbone = backbone
+        self.head = GraspHead(backbone.channels, head)
+        self.register_buffer("transl_mean", transl_mean.clone())
+        self.register_buffer("transl_std", transl_std.clone())
+
+    def from_features(self, feats: Tensor) -> Prediction:  # [B, h, w, C]
+        out = self.head(feats)
+        return Prediction(wrist_rot=rotation_6d_to_matrix(out.wrist_6d),
+                          joint_rots=rotation_6d_to_matrix(out.joints_6d),
+                          transl=out.transl_norm * self.transl_std + self.transl_mean, transl_norm=out.transl_norm,
+                          joints2d=out.joints2d)
+
+    def forward(self, images: Tensor) -> Prediction:  # [B, 3, S, S] in [0, 1]
+        return self.from_features(self.backbone(images))

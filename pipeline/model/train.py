@@ -1,0 +1,155 @@
+"""Training the regressor with the MANO losses and the photometric loss through the 3DGS scene render."""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import io
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import torch
+from torch import Tensor
+
+from pipeline import atomic
+from pipeline.hand import HandLayer
+from pipeline.hand.rotations import axis_angle_to_matrix
+from pipeline.handsplat.scene import render_scene
+from pipeline.model.data import Examples, GraspViews, to_object
+from pipeline.model.losses import WEIGHTS, ManoTerms, alpha_schedule, image_loss, mano_losses
+from pipeline.model.regressor import GraspRegressor, Prediction
+from pipeline.splat.gaussians import Gaussians
+
+log = logging.getLogger("grasplat.train")
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """Optimiser and schedule. lr is 1e-3, not the paper's 1e-5: the small default trains from scratch in
+    few epochs; weight decay 1e-2 and the step decay (x0.7) are the paper's."""
+
+    epochs: int = 30
+    batch_size: int = 8
+    lr: float = 1e-3
+    weight_decay: float = 1e-2
+    lr_step: int = 10
+    lr_gamma: float = 0.7
+    photometric: bool = True
+    photometric_samples: int = 4  # batch members rendered for L_img per step (rendering dominates the step)
+    render_size: int = 48
+    weights: dict = field(default_factory=lambda: dict(WEIGHTS))
+    seed: int = 0
+    backend: str = "auto"
+
+    def fingerprint(self) -> str:
+        return hashlib.sha256(json.dumps(dataclasses.asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def mano_targets(layer: HandLayer, e: Examples, index: Tensor, transl_mean: Tensor, transl_std: Tensor) -> ManoTerms:
+    """Ground-truth vertices and joints (mm), rotations and normalised translation of examples index."""
+    with torch.no_grad():
+        out = layer(e.wrist_rot[index], e.hand_pose[index], e.betas[index], e.transl[index])
+        joints = axis_angle_to_matrix((e.hand_pose[index] + layer.hands_mean).reshape(-1, 15, 3))
+    return ManoTerms(verts=out.vertices * 1000, joints=out.joints21 * 1000,
+                     rotations=torch.cat([e.wrist_rot[index, None], joints], 1),
+                     transl=(e.transl[index] - transl_mean) / transl_std)
+
+
+def predicted_terms(layer: HandLayer, p: Prediction, betas: Tensor) -> ManoTerms:
+    out = layer(p.wrist_rot, p.joint_rots, betas, p.transl)
+    return ManoTerms(verts=out.vertices * 1000, joints=out.joints21 * 1000,
+                     rotations=torch.cat([p.wrist_rot[:, None], p.joint_rots], 1), transl=p.transl_norm)
+
+
+def photometric(p: Prediction, e: Examples, index: Tensor, views: GraspViews, hand: Gaussians,
+                objects: dict[str, Gaussians], layer: HandLayer, s: TrainSettings, gen: torch.Generator) -> Tensor:
+    """L_img of the predicted hands with their objects' 3DGS, each from one random predefined view."""
+    rot, transl = to_object(p.wrist_rot, p.transl, e.wrist_offset[index], e.cam_to_object[index])
+    picks = [int(torch.randint(len(views.images[e.grasp_ids[i]]), (1,), generator=gen)) for i in index]
+    gids = [e.grasp_ids[i] for i in index]
+    viewmats = torch.stack([views.viewmats[g][k:k + 1] for g, k in zip(gids, picks)])
+    Ks = torch.stack([views.Ks[g][k:k + 1] for g, k in zip(gids, picks)])
+    targets = torch.stack([views.images[g][k] for g, k in zip(gids, picks)])
+    out = render_scene(hand, layer, layer.faces, rot, p.joint_rots, e.betas[index], transl,
+                       [objects[e.object_ids[i]] for i in index], None, viewmats, Ks, s.render_size, s.render_size,
+                       torch.ones(3), s.backend)
+    return image_loss(out.rgb[:, 0], targets)
+
+
+def train(model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews | None, hand: Gaussians | None,
+          objects: dict[str, Gaussians], layer: HandLayer, s: TrainSettings, checkpoint: Path, live=None,
+          cached: bool = False) -> list[dict]:
+    """Train model on examples e (inputs: images, or backbone features when cached), resuming from checkpoint
+    when it holds an earlier run with the same settings; returns one dict of mean loss terms per epoch."""
+    torch.manual_seed(s.seed)
+    gen = torch.Generator().manual_seed(s.seed)
+    params = [p for p in model.parameters() if p.requires_grad]
+    optimizer = torch.optim.AdamW(params, lr=s.lr, weight_decay=s.weight_decay)
+    scheduler = torch.optim.lr_scheduler.StepLR(optimizer, s.lr_step, s.lr_gamma)
+    start, history = _resume(checkpoint, s, model, optimizer, scheduler, gen)
+    for epoch in range(start, s.epochs):
+        alpha = alpha_schedule(epoch, s.epochs) if s.photometric else 1.0
+        model.train()
+        order = torch.randperm(len(e), generator=gen)
+        sums: dict[str, float] = {}
+        for first in range(0, len(e), s.batch_size):
+            index = order[first:first + s.batch_size]
+            p = model.from_features(inputs[index]) if cached else model(inputs[index])
+            terms = mano_losses(predicted_terms(layer, p, e.betas[index]),
+                                mano_targets(layer, e, index, model.transl_mean, model.transl_std), s.weights)
+            loss = alpha * terms["mano"]
+            if s.photometric and alpha < 1 and views is not None:
+                few = slice(0, s.photometric_samples)
+                terms["img"] = photometric(_first(p, few), e, index[few], views, hand, objects, layer, s, gen)
+                loss = loss + (1 - alpha) * terms["img"]
+            terms["total"] = loss
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            for name, value in terms.items():
+                sums[name] = sums.get(name, 0.0) + value.item() * len(index)
+                if live is not None:
+                    live.log_metric(f"train/{name}", value.item())
+            if live is not None:
+                live.log_metric("train/alpha", alpha)
+                live.next_step()
+        scheduler.step()
+        history.append({"epoch": epoch, **{k: v / len(e) for k, v in sums.items()}})
+        log.info("epoch %d: %s", epoch, ", ".join(f"{k} {v:.4g}" for k, v in history[-1].items() if k != "epoch"))
+        _save(checkpoint, s, model, optimizer, scheduler, gen, epoch, history)
+    return history
+
+
+def _first(p: Prediction, few: slice) -> Prediction:
+    return Prediction(p.wrist_rot[few], p.joint_rots[few], p.transl[few], p.transl_norm[few], p.joints2d[few])
+
+
+def _save(path: Path, s: TrainSettings, model, optimizer, scheduler, gen, epoch: int, history: list) -> None:
+    state = {"fingerprint": s.fingerprint(), "epoch": epoch, "model": model.state_dict(),
+             "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(), "rng": gen.get_state(),
+             "history": json.dumps(history)}
+    save_torch(path, state)
+
+
+def save_torch(path: Path, obj) -> None:
+    """torch.save, atomically (temp file, then rename)."""
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    atomic.write_bytes(path, buf.getvalue())
+
+
+def _resume(path: Path, s: TrainSettings, model, optimizer, scheduler, gen) -> tuple[int, list]:
+    if not path.is_file():
+        return 0, []
+    state = torch.load(path, map_location="cpu", weights_only=True)
+    if state.get("fingerprint") != s.fingerprint():
+        log.info("checkpoint %s is from other settings: starting afresh", path)
+        return 0, []
+    model.load_state_dict(state["model"])
+    optimizer.load_state_dict(state["optimizer"])
+    scheduler.load_state_dict(state["scheduler"])
+    gen.set_state(state["rng"])
+    log.info("resuming from %s after epoch %d", path, state["epoch"])
+    return state["epoch"] + 1, json.loads(state["history"])

@@ -1,0 +1,71 @@
+import dataclasses
+
+import torch
+
+from pipeline.hand import HandLayer
+from pipeline.hand.rotations import axis_angle_to_matrix
+from pipeline.model.data import Examples
+from pipeline.model.experiment import build_model
+from pipeline.model.head import HeadConfig
+from pipeline.model.train import TrainSettings, train
+
+
+def _examples(n: int = 12) -> Examples:
+    g = torch.Generator().manual_seed(0)
+    transl = 0.05 * torch.randn(n, 3, generator=g) + torch.tensor([0.0, 0.0, 0.4])
+    images = torch.rand(n, 3, 32, 32, generator=g)
+    images[:, 0] = transl[:, :1, None] * 10  # the translation is visible in the red channel
+    return Examples([f"g{i}" for i in range(n)], ["o"] * n, images,
+                    axis_angle_to_matrix(0.3 * torch.randn(n, 3, generator=g)), 0.2 * torch.randn(n, 45, generator=g),
+                    torch.zeros(n, 10), transl, torch.zeros(n, 3), torch.eye(4).repeat(n, 1, 1))
+
+
+class _Interrupt:
+    """A stand-in for dvclive's Live that interrupts training after a number of steps."""
+
+    def __init__(self, after: int) -> None:
+        self.steps, self.after = 0, after
+
+    def log_metric(self, name, value) -> None:
+        pass
+
+    def next_step(self) -> None:
+        self.steps += 1
+        if self.steps == self.after:
+            raise KeyboardInterrupt
+
+
+def _model(e):
+    torch.manual_seed(3)
+    return build_model(e, list(range(len(e))), None, 14, HeadConfig(d_model=32, mlp_hidden=64))
+
+
+def test_a_tiny_training_run_lowers_the_loss(tmp_path, open_hand):
+    e = _examples()
+    model, choice = _model(e)
+    history = train(model, e, e.images, None, None, {}, HandLayer(open_hand),
+                    TrainSettings(epochs=6, batch_size=4, photometric=False), tmp_path / "ckpt.pt")
+    assert history[-1]["mano"] < history[0]["mano"] and not choice.frozen
+
+
+def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path, open_hand):
+    e, layer = _examples(), HandLayer(open_hand)
+    s = TrainSettings(epochs=4, batch_size=4, photometric=False)
+    whole = train(_model(e)[0], e, e.images, None, None, {}, layer, s, tmp_path / "a.pt")
+    try:
+        train(_model(e)[0], e, e.images, None, None, {}, layer, s, tmp_path / "b.pt", live=_Interrupt(after=7))
+    except KeyboardInterrupt:
+        pass
+    resumed = train(_model(e)[0], e, e.images, None, None, {}, layer, s, tmp_path / "b.pt")
+    assert [round(h["total"], 5) for h in resumed] == [round(h["total"], 5) for h in whole]
+    other = dataclasses.replace(s, epochs=2)  # other settings: the checkpoint is not reused
+    assert len(train(_model(e)[0], e, e.images, None, None, {}, layer, other, tmp_path / "b.pt")) == 2
+
+
+def test_translation_is_de_normalised_with_training_statistics():
+    e = _examples()
+    model, _ = build_model(e, list(range(6)), None, 14, HeadConfig(d_model=32, mlp_hidden=64))
+    torch.testing.assert_close(model.transl_mean, e.transl[:6].mean(0))
+    with torch.no_grad():
+        p = model(e.images[:2])
+    torch.testing.assert_close(p.transl, p.transl_norm * model.transl_std + model.transl_mean)
