@@ -86,12 +86,12 @@ def fit_object(obj: dict, rows: list[dict], s: ObjectFitSettings, base: Path) ->
     Returns the model, its splats-table fields, and (ground truth, render) pairs of held-out views.
     """
     train_rows = [r for r in rows if r["split"] == "train"]
-    test_rows = [r for r in rows if r["split"] == "test"] or train_rows[: s.sheet_views]
+    test_rows = [r for r in rows if r["split"] == "test"]
     if not train_rows:
         raise ValueError("no training views of this object in the views table")
     mesh = meshes.load_object_mesh(obj, base)
     train, depths = load_views(train_rows, base)
-    test, _ = load_views(test_rows, base)
+    test, _ = load_views(test_rows or train_rows[: s.sheet_views], base)  # the sheet still shows training views
     settings, failure = s, None
     for attempt in (1, 2):
         model = initial_model(mesh, train, depths, settings.count, settings.sh_degree, settings.fit.seed)
@@ -106,7 +106,8 @@ def fit_object(obj: dict, rows: list[dict], s: ObjectFitSettings, base: Path) ->
         fields = {"gaussians": len(model), "sh_degree": settings.sh_degree, "iterations": settings.fit.iterations,
                   "attempts": attempt, "seconds": time.perf_counter() - start_wall,
                   "cpu_seconds": time.process_time() - start_cpu, "train_views": len(train_rows),
-                  "heldout_views": len(test_rows), "psnr": float(psnr.mean()), "ssim": float(ssim.mean()),
+                  "heldout_views": len(test_rows), "psnr": float(psnr.mean()) if test_rows else float("nan"),
+                  "ssim": float(ssim.mean()) if test_rows else float("nan"),
                   "backend": resolve_backend(settings.fit.backend, model.means.device)}
         pairs = list(zip(test.images[: s.sheet_views].numpy(), renders[: s.sheet_views].numpy()))
         return model, fields, pairs

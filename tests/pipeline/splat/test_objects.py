@@ -73,3 +73,13 @@ def test_a_divergence_is_retried_once_then_rejected(rendered, tmp_path, monkeypa
     splats, rejects = fit_objects(objects, views, SETTINGS, tmp_path / "b", root)
     assert splats.num_rows == 0
     assert "cannot fit 3DGS: diverged twice (last: loss is inf at step 0)" in rejects.column("reason").to_pylist()
+
+
+def test_an_object_without_held_out_views_is_fitted_without_a_score(rendered, tmp_path):
+    root, objects, views = rendered
+    rows = [dict(r, split="train") for r in views.to_pylist()]
+    all_train = tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, rows))
+    splats, _ = fit_objects(objects, all_train, SETTINGS, tmp_path, root)
+    row = splats.to_pylist()[0]
+    assert row["heldout_views"] == 0 and np.isnan(row["psnr"]) and row["train_views"] == 8
+    assert (tmp_path / "objects" / f"{row['object_id']}.ply").is_file()
