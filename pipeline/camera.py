@@ -72,3 +72,13 @@ def project(points: np.ndarray, c2w: np.ndarray, width: int, height: int, fov_de
     cam = points @ w2c[:3, :3].T + w2c[:3, 3]
     f = 0.5 * height / np.tan(np.deg2rad(fov_deg) / 2)
     return np.stack([f * cam[:, 0] / cam[:, 2] + width / 2, f * cam[:, 1] / cam[:, 2] + height / 2], axis=1)
+
+
+def row_cameras(rows: list[dict], scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Camera-to-world [V, 4, 4] and pixel intrinsics [V, 3, 3] of views-table rows, for images resized by scale."""
+    c2w = np.asarray([r["camera_to_world"] for r in rows], np.float64).reshape(-1, 4, 4)
+    Ks = np.zeros((len(rows), 3, 3))
+    for K, r in zip(Ks, rows):
+        fx, fy, cx, cy = r["intrinsics"]
+        K[:] = [[fx * scale, 0, cx * scale], [0, fy * scale, cy * scale], [0, 0, 1]]
+    return c2w, Ks

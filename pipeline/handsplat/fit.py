@@ -17,7 +17,6 @@ from pipeline.splat.densify import DensifySettings
 from pipeline.splat.fit import FitSettings, Views, evaluate, fit
 from pipeline.splat.gaussians import Gaussians, observed_colors
 from pipeline.splat.objects import load_views
-from pipeline.splat.sh import C0
 
 
 def _default_fit() -> FitSettings:
@@ -86,10 +85,8 @@ def _colour_init(model: Gaussians, views: Views, depths: np.ndarray, place) -> N
                                       views.viewmats[k:k + 1].numpy(), views.Ks[k:k + 1].numpy())
         total += colors * hit[:, None]
         seen += hit
-    sh0 = model.sh0.data.clone()
     ok = seen > 0
-    sh0[torch.as_tensor(ok), 0] = torch.as_tensor((total[ok] / seen[ok, None] - 0.5) / C0, dtype=torch.float32)
-    model.sh0.data = sh0
+    model.set_colors(total[ok] / seen[ok, None], ok)
 
 
 def fit_hand(asset: HandAsset, view_rows: list[dict], poses: list[dict], s: HandFitSettings,

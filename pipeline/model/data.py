@@ -12,6 +12,7 @@ import torch
 from PIL import Image
 from torch import Tensor
 
+from pipeline.camera import row_cameras
 from pipeline.hand.rotations import axis_angle_to_matrix
 
 
@@ -99,8 +100,7 @@ def load_grasp_views(views: pa.Table, grasp_ids: list[str], size: int, base: Pat
         rows.sort(key=lambda r: r["view_id"])
         scale = size / rows[0]["width"]
         out.images[gid] = torch.as_tensor(np.stack([_image(base / r["image_path"], size) for r in rows]))
-        c2w = torch.as_tensor(np.asarray([r["camera_to_world"] for r in rows], np.float32)).reshape(-1, 4, 4)
-        out.viewmats[gid] = torch.linalg.inv(c2w)
-        out.Ks[gid] = torch.stack([torch.tensor([[fx * scale, 0, cx * scale], [0, fy * scale, cy * scale], [0, 0, 1]])
-                                   for fx, fy, cx, cy in (r["intrinsics"] for r in rows)])
+        c2w, Ks = row_cameras(rows, scale)
+        out.viewmats[gid] = torch.linalg.inv(torch.as_tensor(c2w, dtype=torch.float32))
+        out.Ks[gid] = torch.as_tensor(Ks, dtype=torch.float32)
     return out

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -55,15 +54,6 @@ class FitSettings:
     seed: int = 0
 
 
-@dataclass
-class FitLog:
-    """What one fit did."""
-
-    iterations: int
-    seconds: float
-    losses: list[float]
-
-
 def _optimizer(model: Gaussians, s: FitSettings, scene_scale: float) -> torch.optim.Adam:
     rates = {"means": s.lr_means * scene_scale, "quats": s.lr_quats, "log_scales": s.lr_scales,
              "opacity_logits": s.lr_opacities, "sh0": s.lr_sh0, "shN": s.lr_shN}
@@ -88,8 +78,10 @@ def _render_view(model: Gaussians, views: Views, k: int, s: FitSettings, place: 
 
 
 def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, place: Placement = world,
-        penalty: Callable[[Gaussians], Tensor] | None = None, progress=None) -> FitLog:
-    """Optimise model in place on views, one random view per step; raises FitDiverged on NaN or inf.
+        penalty: Callable[[Gaussians], Tensor] | None = None) -> list[float]:
+    """Optimise model in place on views, one random view per step; returns the loss of every step.
+
+    Raises FitDiverged when the loss or the parameters stop being finite.
 
     place gives the Gaussians as seen in view k (world ones by default; posed face-bound ones for the
     hand); penalty, if given, is added to the photometric loss.
@@ -100,7 +92,7 @@ def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, plac
     means_group = next(g for g in optimizer.param_groups if g["name"] == "means")
     decay = s.lr_means_final ** (1 / max(1, s.iterations))
     densifier = Densifier(s.densify, scene_scale)
-    losses, start = [], time.perf_counter()
+    losses = []
     for step in range(s.iterations):
         k = int(torch.randint(len(views), (1,), generator=gen))
         out = _render_view(model, views, k, s, place)
@@ -117,11 +109,9 @@ def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, plac
         densifier.observe(out, *views.size)
         densifier.step(step, model, optimizer)
         losses.append(loss.item())
-        if progress is not None:
-            progress(step, losses[-1], len(model))
     if not all(torch.isfinite(p).all() for p in model.parameters()):
         raise FitDiverged("parameters are not finite after the last step")
-    return FitLog(iterations=s.iterations, seconds=time.perf_counter() - start, losses=losses)
+    return losses
 
 
 @torch.no_grad()

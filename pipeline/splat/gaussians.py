@@ -33,6 +33,12 @@ class Gaussians(torch.nn.Module):
     def sh(self) -> Tensor:  # [N, K, 3]
         return torch.cat([self.sh0, self.shN], 1)
 
+    def set_colors(self, rgb: np.ndarray, where: np.ndarray) -> None:
+        """Give the Gaussians in where [N] (bool) the view-independent colour rgb [where.sum(), 3] in [0, 1]."""
+        sh0 = self.sh0.data.clone()
+        sh0[torch.as_tensor(where), 0] = torch.as_tensor((rgb - 0.5) / C0, dtype=torch.float32)
+        self.sh0.data = sh0
+
     def to_splats(self) -> Splats:
         """The PLY-ready arrays (activations not applied)."""
         n = len(self)

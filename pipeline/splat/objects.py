@@ -14,6 +14,7 @@ import torch
 from PIL import Image
 
 from pipeline import preview, tables
+from pipeline.camera import row_cameras
 from pipeline.executor import map_ordered
 from pipeline.ingest import meshes
 from pipeline.ingest.dataset import Rejects, display_path
@@ -23,7 +24,6 @@ from pipeline.splat.fit import FitDiverged, FitSettings, Views, evaluate, fit, s
 from pipeline.splat.gaussians import Gaussians, observed_colors, surface_init
 from pipeline.splat.ply import write_ply
 from pipeline.splat.render import resolve_backend
-from pipeline.splat.sh import C0
 
 log = logging.getLogger("grasplat.fit_objects")
 
@@ -57,11 +57,7 @@ def load_views(rows: list[dict], base: Path) -> tuple[Views, np.ndarray]:
     """Images, cameras and depth maps [V, H, W] (metres) of views-table rows."""
     images = np.stack([np.asarray(Image.open(base / r["image_path"]).convert("RGB")) for r in rows])
     depths = np.stack([read_depth(base / r["depth_path"]) for r in rows])
-    c2w = np.asarray([r["camera_to_world"] for r in rows], np.float64).reshape(-1, 4, 4)
-    Ks = np.zeros((len(rows), 3, 3))
-    for K, r in zip(Ks, rows):
-        fx, fy, cx, cy = r["intrinsics"]
-        K[:] = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]
+    c2w, Ks = row_cameras(rows)
     views = Views(images=torch.as_tensor(images, dtype=torch.float32) / 255,
                   viewmats=torch.as_tensor(np.linalg.inv(c2w), dtype=torch.float32),
                   Ks=torch.as_tensor(Ks, dtype=torch.float32))
@@ -73,10 +69,7 @@ def initial_model(mesh, train: Views, depths: np.ndarray, count: int, sh_degree:
     model = surface_init(mesh, count, sh_degree, seed=seed)
     colors, seen = observed_colors(model.means.detach().numpy(), train.images.numpy(), depths,
                                    train.viewmats.numpy(), train.Ks.numpy())
-    sh0 = model.sh0.data.clone()
-    seen_any = torch.as_tensor(seen > 0)
-    sh0[seen_any, 0] = torch.as_tensor((colors[seen > 0] - 0.5) / C0, dtype=torch.float32)
-    model.sh0.data = sh0
+    model.set_colors(colors[seen > 0], seen > 0)
     return model
 
 

@@ -25,9 +25,9 @@ def test_fitting_recovers_rendered_views():
     model = surface_init(sphere, 300, sh_degree=0, seed=2)
     s = FitSettings(iterations=150, lr_sh0=2e-2)
     before = evaluate(model, views, s)[1].mean()
-    log = fit(model, views, s, scene_scale=0.3)
+    losses = fit(model, views, s, scene_scale=0.3)
     after = evaluate(model, views, s)[1].mean()
-    assert after > before + 3 and log.losses[-1] < log.losses[0]
+    assert after > before + 3 and losses[-1] < losses[0]
 
 
 def test_non_finite_loss_raises():
