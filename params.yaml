@@ -31,6 +31,7 @@ render:
   object_views: 64              # views of each object on a sphere (the paper: 200)
   heldout_every: 8              # every n-th object view and hand pose is held out (split test)
   grasp_views: 8                # predefined hand + object viewpoints per grasp
+  input_views: 4                # input images per grasp: the canonical camera, then jittered ones (training only)
   hand_poses: 12                # poses of the hand alone (open, grasp poses, synergy samples)
   hand_views: 6                 # views per hand pose
   only: []                      # object ids to render; empty renders all
@@ -65,19 +66,22 @@ train:
   models_dir: models
   live_dir: dvclive
   dinov2_checkpoint: ""         # DINOv2 .pth or .safetensors; empty: $GRASPLAT_DINOV2, or the small trainable CNN
+  dvt_checkpoint: ""            # DVT denoiser block .pth (for that DINOv2); empty: $GRASPLAT_DVT, or none
   zeroshot_family: torus        # generated family held out as the zero-shot set when there is no YCB
   input_size: 128               # input image edge (the paper: 512; ablation 224)
   stride: 7                     # ViT patch stride 7 or 14 (the small CNN: 8 or 16)
   photometric: true             # add the 3DGS photometric loss (alpha schedule)
+  photometric_warmup: 12        # epochs of the MANO loss alone before the schedule starts (the paper: 0)
   pose_transl: true             # keep L_pose and L_transl
-  epochs: 8
-  batch_size: 8
-  lr: 0.001                     # the paper: 1e-5 for its pretrained DINOv2; raised for the small default
+  epochs: 24
+  batch_size: 16                # images per step
+  lr: 0.001                     # CNN and MLP (the paper: 1e-5 for its pretrained DINOv2; raised for the small default)
+  attention_lr: 0.0001          # the head's transformer, queries, projection, heatmap sharpness (1e-3 collapses it)
   weight_decay: 0.01
-  lr_step: 3                    # epochs between learning-rate decays (x lr_gamma)
+  lr_step: 8                    # epochs between learning-rate decays (x lr_gamma)
   lr_gamma: 0.7
   render_size: 48               # photometric loss resolution (grasp views downsampled)
-  photometric_samples: 4        # batch members rendered for the photometric loss per step
+  photometric_samples: 2        # batch members rendered for the photometric loss per step
   seed: 0
   backend: auto
 evaluate:

@@ -7,8 +7,10 @@ Cameras are stored as camera-to-world 4x4 matrices in the OpenCV convention: +x 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 INPUT_FOV_DEG = 40.0  # vertical field of view of the canonical input camera
+INPUT_DISTANCE_M = 0.4  # the input camera's distance to the object (farther only for objects that would not fit)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -46,16 +48,31 @@ def canonical_input_camera(center: np.ndarray, hand_start: np.ndarray, radius: f
 
     The eye sits behind the hand's approach path, shifted up and to the left of it by offset times
     the viewing distance; seen from there, the path runs from the image centre to the bottom right.
+    The distance is fixed (INPUT_DISTANCE_M), as a head camera's is, so an object's size in the image
+    tells its size and depth; an object too large to fit at that distance is seen from where it fills 90%.
     """
     approach = _unit(hand_start - center)  # from the object towards where the hand starts
     right, down = look_at(center + approach, center)[:3, :2].T
-    eye = center + distance_for_fov(radius, fov_deg) * (approach - offset * (right + down))
+    distance = max(INPUT_DISTANCE_M, distance_for_fov(radius, fov_deg, fill=0.9))
+    eye = center + distance * (approach - offset * (right + down))
     forward = _unit(center - eye)
     right = _unit(right - (right @ forward) * forward)  # keep the roll of the offset frame
     c2w = np.eye(4)
     c2w[:3, :3] = np.stack([right, np.cross(forward, right), forward], axis=1)
     c2w[:3, 3] = eye
     return c2w
+
+
+def jitter_camera(c2w: np.ndarray, center: np.ndarray, rng: np.random.Generator, max_deg: float = 20.0,
+                  roll_deg: float = 10.0, distance_scale: float = 0.1) -> np.ndarray:
+    """A camera [4, 4] near c2w (which looks at center): turned about center by up to max_deg, rolled about
+    its axis by up to roll_deg, its distance scaled by up to 1 +- distance_scale, for augmentation."""
+    turn = Rotation.from_rotvec(_unit(rng.normal(size=3)) * np.deg2rad(rng.uniform(-max_deg, max_deg)))
+    roll = Rotation.from_euler("z", rng.uniform(-roll_deg, roll_deg), degrees=True)
+    out = np.eye(4)
+    out[:3, :3] = turn.as_matrix() @ c2w[:3, :3] @ roll.as_matrix()
+    out[:3, 3] = center + turn.apply(c2w[:3, 3] - center) * (1 + rng.uniform(-distance_scale, distance_scale))
+    return out
 
 
 def sequence_input_camera(object_start: np.ndarray, hand_trans_start: np.ndarray, rest_wrist: np.ndarray,

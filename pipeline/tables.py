@@ -17,7 +17,7 @@ import pyarrow.parquet as pq
 
 from pipeline import atomic
 
-SCHEMA_VERSION = "1.0"
+SCHEMA_VERSION = "1.1"
 
 
 def vec(n: int) -> pa.DataType:
@@ -117,7 +117,8 @@ GRASP_TRIES = _schema("grasp_tries", "One row per optimised grasp of the synthes
 
 VIEWS = _schema("views", "One row per rendered view: object alone, hand alone, hand and object, or input image.", [
     _f("view_id", pa.string(), "unique id, also the file stem"),
-    _f("kind", pa.string(), "object | hand | grasp | input"),
+    _f("kind", pa.string(), "object | hand | grasp | input (the canonical input image) | input_aug (an input "
+       "image from a jittered camera, for training)"),
     _f("object_id", pa.string(), "object shown; null for hand views", nullable=True),
     _f("grasp_id", pa.string(), "sequence_id of the grasp shown; null for object and hand views", nullable=True),
     _f("pose_id", pa.int32(), "hand_poses row shown in a hand view; null otherwise", nullable=True),

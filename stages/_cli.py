@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 
 from pipeline.hand import HandAsset, load_hand
 from pipeline.params import ParamsError, load_sections
@@ -25,3 +26,10 @@ def stage_params(name: str, doc: str, argv: list[str] | None, shared: tuple[str,
 def hand_from_params(hand: dict) -> HandAsset:
     """The hand model the shared 'hand' params group names (the open hand when empty)."""
     return load_hand(hand["model"] or None, cache=bool(hand["cache_npz"]))
+
+
+def backbone_files(train: dict) -> tuple[str | None, str | None]:
+    """The DINOv2 checkpoint and DVT denoiser of the train section, or $GRASPLAT_DINOV2 / $GRASPLAT_DVT."""
+    dinov2 = train["dinov2_checkpoint"] or os.environ.get("GRASPLAT_DINOV2", "")
+    dvt = train["dvt_checkpoint"] or os.environ.get("GRASPLAT_DVT", "")
+    return dinov2 or None, dvt or None

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import platform
 from pathlib import Path
 
@@ -14,7 +13,7 @@ from pipeline import atomic, tables
 from pipeline.hand import HandLayer
 from pipeline.model.experiment import (build_model, cached_inputs, examples_from_tables, mean_grasp, predict,
                                        predictions_table, retrieval, score_rows, split_examples, summary)
-from stages._cli import hand_from_params, stage_params
+from stages._cli import backbone_files, hand_from_params, stage_params
 
 log = logging.getLogger("grasplat.evaluate")
 
@@ -32,8 +31,11 @@ def main(argv: list[str] | None = None) -> None:
     except (FileNotFoundError, ValueError) as exc:
         raise SystemExit(f"evaluate failed: {exc}") from None
     split = split_examples(e, grasps, t["zeroshot_family"])
-    checkpoint = t["dinov2_checkpoint"] or os.environ.get("GRASPLAT_DINOV2", "")
-    model, choice = build_model(e, split.train, checkpoint or None, info["stride"])
+    dinov2, dvt = backbone_files(t)
+    try:
+        model, choice = build_model(e, split.train, dinov2, info["stride"], denoiser=dvt)
+    except ValueError as exc:
+        raise SystemExit(f"evaluate failed: {exc}") from None
     model.load_state_dict(state)
     model.eval()
     layer = HandLayer(asset)

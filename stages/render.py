@@ -24,6 +24,7 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"render failed: {exc}") from None
     settings = RenderSettings(size=p["size"], fov_deg=p["fov_deg"], object_views=p["object_views"],
                               heldout_every=p["heldout_every"], grasp_views=p["grasp_views"],
+                              input_views=p["input_views"],
                               hand_poses=p["hand_poses"], hand_views=p["hand_views"],
                               supersample=p["supersample"])
     views, poses, rejects = render_dataset(inputs["objects"], inputs["grasps"], inputs["sequences"], hand, settings,

@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-import os
 from pathlib import Path
 
 from pipeline import atomic, tables
@@ -14,7 +13,7 @@ from pipeline.model.data import load_grasp_views
 from pipeline.model.experiment import build_model, cached_inputs, examples_from_tables, load_models, split_examples
 from pipeline.model.losses import WEIGHTS
 from pipeline.model.train import TrainSettings, save_torch, train
-from stages._cli import hand_from_params, stage_params
+from stages._cli import backbone_files, hand_from_params, stage_params
 
 log = logging.getLogger("grasplat.train")
 
@@ -22,8 +21,10 @@ log = logging.getLogger("grasplat.train")
 def settings_from(p: dict) -> TrainSettings:
     weights = dict(WEIGHTS, **({} if p["pose_transl"] else {"pose": 0.0, "transl": 0.0}))
     return TrainSettings(epochs=int(p["epochs"]), batch_size=int(p["batch_size"]), lr=float(p["lr"]),
+                         attention_lr=float(p["attention_lr"]),
                          weight_decay=float(p["weight_decay"]), lr_step=int(p["lr_step"]),
                          lr_gamma=float(p["lr_gamma"]), photometric=bool(p["photometric"]),
+                         photometric_warmup=int(p["photometric_warmup"]),
                          render_size=int(p["render_size"]), photometric_samples=int(p["photometric_samples"]),
                          weights=weights, seed=int(p["seed"]),
                          backend=p["backend"])
@@ -35,10 +36,10 @@ def main(argv: list[str] | None = None) -> None:
     params = stage_params("train", __doc__, argv, shared=("hand",))
     p, base = params["train"], Path.cwd()
     out = Path(p["models_dir"]) / p["variant"]
-    checkpoint = p["dinov2_checkpoint"] or os.environ.get("GRASPLAT_DINOV2", "")
     try:
         asset = hand_from_params(params["hand"])
-        e, grasps = examples_from_tables(Path(p["tables_dir"]), Path(p["renders_dir"]), int(p["input_size"]), base)
+        e, grasps = examples_from_tables(Path(p["tables_dir"]), Path(p["renders_dir"]), int(p["input_size"]), base,
+                                         kinds=("input", "input_aug"))
         views = tables.read_table(Path(p["renders_dir"]) / "views.parquet")
         splats = tables.read_table(Path(p["splats_dir"]) / "splats.parquet")
         hand, objects = load_models(splats, Path(p["hand_ply"]), asset, base)
@@ -47,7 +48,11 @@ def main(argv: list[str] | None = None) -> None:
     split = split_examples(e, grasps, p["zeroshot_family"])
     if not split.train:
         raise SystemExit("train failed: no grasp of a training-split object has an input view")
-    model, choice = build_model(e, split.train, checkpoint or None, int(p["stride"]), seed=int(p["seed"]))
+    dinov2, dvt = backbone_files(p)
+    try:
+        model, choice = build_model(e, split.train, dinov2, int(p["stride"]), seed=int(p["seed"]), denoiser=dvt)
+    except ValueError as exc:
+        raise SystemExit(f"train failed: {exc}") from None
     inputs = cached_inputs(model, e.images, choice.frozen)[split.train]
     s = settings_from(p)
     train_e = e.subset(split.train)
@@ -56,12 +61,13 @@ def main(argv: list[str] | None = None) -> None:
         history = train(model, train_e, inputs, grasp_views, hand, objects, HandLayer(asset), s,
                         out / "checkpoint.pt", live, cached=choice.frozen)
     save_torch(out / "model.pt", model.state_dict())
-    info = {"variant": p["variant"], "backbone": dataclasses.asdict(choice), "train_grasps": len(split.train),
-            "settings": dataclasses.asdict(s), "input_size": int(p["input_size"]), "stride": int(p["stride"]),
-            "final": history[-1] if history else {}}
+    grasps_used = len(set(train_e.grasp_ids))
+    info = {"variant": p["variant"], "backbone": dataclasses.asdict(choice), "train_grasps": grasps_used,
+            "train_images": len(split.train), "settings": dataclasses.asdict(s), "input_size": int(p["input_size"]),
+            "stride": int(p["stride"]), "final": history[-1] if history else {}}
     atomic.write_text(out / "info.json", json.dumps(info, indent=2, sort_keys=True) + "\n")
-    log.info("train %s: %d grasps, backbone %s, final loss %.4g", p["variant"], len(split.train), choice.kind,
-             history[-1]["total"] if history else float("nan"))
+    log.info("train %s: %d grasps in %d images, backbone %s, final loss %.4g", p["variant"], grasps_used,
+             len(split.train), choice.kind, history[-1]["total"] if history else float("nan"))
 
 
 if __name__ == "__main__":

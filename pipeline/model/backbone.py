@@ -14,7 +14,8 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from pipeline.model.checkpoints import load_dinov2
+from pipeline.model.checkpoints import CheckpointError, load_dinov2
+from pipeline.model.denoiser import load_denoiser
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
@@ -42,9 +43,10 @@ class SmallBackbone(nn.Module):
 class FrozenViT(nn.Module):
     """A DINOv2 ViT, frozen, fed ImageNet-normalised images: [B, 3, H, W] in [0, 1] -> [B, h, w, C]."""
 
-    def __init__(self, vit: nn.Module) -> None:
+    def __init__(self, vit: nn.Module, denoiser: nn.Module | None = None) -> None:
         super().__init__()
         self.vit = vit.eval().requires_grad_(False)
+        self.denoiser = denoiser.eval().requires_grad_(False) if denoiser is not None else None
         self.channels = vit.config.dim
         self.register_buffer("mean", torch.tensor(IMAGENET_MEAN)[:, None, None], persistent=False)
         self.register_buffer("std", torch.tensor(IMAGENET_STD)[:, None, None], persistent=False)
@@ -52,11 +54,14 @@ class FrozenViT(nn.Module):
     def train(self, mode: bool = True) -> "FrozenViT":
         super().train(mode)
         self.vit.eval()  # frozen: never in training mode
+        if self.denoiser is not None:
+            self.denoiser.eval()
         return self
 
     @torch.no_grad()
     def forward(self, images: Tensor) -> Tensor:
-        return self.vit((images - self.mean) / self.std)
+        feats = self.vit((images - self.mean) / self.std)
+        return self.denoiser(feats) if self.denoiser is not None else feats
 
 
 @dataclass(frozen=True)
@@ -68,13 +73,22 @@ class BackboneChoice:
     description: str
 
 
-def build_backbone(checkpoint: str | Path | None, stride: int) -> tuple[nn.Module, BackboneChoice]:
-    """The frozen DINOv2 of checkpoint (stride 7 or 14), or the small trainable CNN (stride 8 or 16) without one."""
+def build_backbone(checkpoint: str | Path | None, stride: int,
+                   denoiser: str | Path | None = None) -> tuple[nn.Module, BackboneChoice]:
+    """The frozen DINOv2 of checkpoint (stride 7 or 14), with DVT's denoiser block when one is given, or the
+    small trainable CNN (stride 8 or 16) without a checkpoint."""
     if checkpoint:
         vit = load_dinov2(Path(checkpoint), stride=stride)
         c = vit.config
-        return FrozenViT(vit), BackboneChoice("dinov2", True, f"DINOv2 ViT (dim {c.dim}, depth {c.depth}, patch "
-                                                              f"{c.patch}, stride {stride}) from {checkpoint}")
+        dvt = load_denoiser(Path(denoiser)) if denoiser else None
+        if dvt is not None and dvt.block.norm1.weight.shape[0] != c.dim:
+            raise CheckpointError(f"{denoiser}: a denoiser for width {dvt.block.norm1.weight.shape[0]}, not {c.dim}")
+        extra = f", DVT denoiser from {denoiser}" if dvt is not None else ""
+        return FrozenViT(vit, dvt), BackboneChoice("dinov2", True, f"DINOv2 ViT (dim {c.dim}, depth {c.depth}, "
+                                                                   f"patch {c.patch}, stride {stride}) from "
+                                                                   f"{checkpoint}{extra}")
+    if denoiser:
+        raise CheckpointError("a DVT denoiser needs a DINOv2 checkpoint to denoise")
     small_stride = 8 if stride <= 8 else 16
     return SmallBackbone(stride=small_stride), BackboneChoice(
         "small", False, f"small trainable CNN (4 conv stages, stride {small_stride}); no DINOv2 checkpoint given")

@@ -18,7 +18,7 @@ from pipeline.hand.rotations import axis_angle_to_matrix
 
 @dataclass
 class Examples:
-    """N grasps: the input image and the hand in the input camera's frame (OpenCV axes)."""
+    """N input images of grasps (a grasp may have several) and the hand in each input camera's frame (OpenCV)."""
 
     grasp_ids: list[str]
     object_ids: list[str]
@@ -29,6 +29,7 @@ class Examples:
     transl: Tensor  # [N, 3] MANO translation, camera frame (the wrist is at transl + J0)
     wrist_offset: Tensor  # [N, 3] J0 of the rest hand with these betas
     cam_to_object: Tensor  # [N, 4, 4] the input camera in the object's frame
+    intrinsics: Tensor  # [N, 3, 3] the input camera's, over the image size (x and y in [0, 1] across the image)
 
     def __len__(self) -> int:
         return len(self.grasp_ids)
@@ -37,7 +38,7 @@ class Examples:
         pick = lambda t: t[index]  # noqa: E731
         return Examples([self.grasp_ids[i] for i in index], [self.object_ids[i] for i in index],
                         *(pick(getattr(self, f)) for f in ("images", "wrist_rot", "hand_pose", "betas", "transl",
-                                                            "wrist_offset", "cam_to_object")))
+                                                            "wrist_offset", "cam_to_object", "intrinsics")))
 
 
 def _image(path: Path, size: int) -> np.ndarray:
@@ -62,21 +63,33 @@ def to_object(rot_cam: Tensor, transl_cam: Tensor, wrist_offset: Tensor, cam_to_
     return rc @ rot_cam, wrist - wrist_offset
 
 
-def load_examples(grasps: pa.Table, views: pa.Table, size: int, base: Path) -> Examples:
-    """Every grasp that has an input view, with its image resized to size x size, sorted by grasp id."""
-    inputs = {r["grasp_id"]: r for r in views.to_pylist() if r["kind"] == "input"}
-    rows = sorted((g for g in grasps.to_pylist() if g["sequence_id"] in inputs), key=lambda g: g["sequence_id"])
-    if not rows:
+def load_examples(grasps: pa.Table, views: pa.Table, size: int, base: Path,
+                  kinds: tuple[str, ...] = ("input",)) -> Examples:
+    """One example per input view of kinds (the canonical "input", and "input_aug" for augmentation) of every
+    grasp, with its image resized to size x size, sorted by view id (a grasp's canonical view first)."""
+    by_id = {g["sequence_id"]: g for g in grasps.to_pylist()}
+    inputs = sorted((r for r in views.to_pylist() if r["kind"] in kinds and r["grasp_id"] in by_id),
+                    key=lambda r: r["view_id"])
+    if not inputs:
         raise ValueError("no grasp has an input view: run the render stage first")
+    rows = [by_id[r["grasp_id"]] for r in inputs]
     f = lambda key: torch.as_tensor(np.asarray([g[key] for g in rows], np.float32))  # noqa: E731
-    c2w = torch.as_tensor(np.asarray([inputs[g["sequence_id"]]["camera_to_world"] for g in rows],
-                                     np.float32)).reshape(-1, 4, 4)
+    c2w = torch.as_tensor(np.asarray([r["camera_to_world"] for r in inputs], np.float32)).reshape(-1, 4, 4)
     offset = f("wrist") - f("hand_trans")
     rot, transl = to_camera(axis_angle_to_matrix(f("hand_rot")), f("hand_trans"), offset, c2w)
-    images = np.stack([_image(base / inputs[g["sequence_id"]]["image_path"], size) for g in rows])
+    images = np.stack([_image(base / r["image_path"], size) for r in inputs])
+    _, Ks = row_cameras(inputs)
+    Ks[:, 0] /= np.asarray([r["width"] for r in inputs])[:, None]
+    Ks[:, 1] /= np.asarray([r["height"] for r in inputs])[:, None]
     return Examples([g["sequence_id"] for g in rows], [g["object_id"] for g in rows],
                     torch.as_tensor(images).permute(0, 3, 1, 2).contiguous(), rot, f("hand_pose"), f("betas"),
-                    transl, offset, c2w)
+                    transl, offset, c2w, torch.as_tensor(Ks, dtype=torch.float32))
+
+
+def project(points: Tensor, K: Tensor) -> Tensor:  # [B, J, 3] camera frame, [B, 3, 3] -> [B, J, 2]
+    """Pinhole projection of camera-frame points (OpenCV axes)."""
+    uvw = torch.einsum("bij,bkj->bki", K, points)
+    return uvw[..., :2] / uvw[..., 2:].clamp_min(1e-6)
 
 
 @dataclass

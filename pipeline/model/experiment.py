@@ -47,10 +47,11 @@ def split_examples(e: Examples, grasps: pa.Table, zeroshot_family: str) -> Split
 
 
 def build_model(e: Examples, train: list[int], checkpoint: str | None, stride: int,
-                head: HeadConfig = HeadConfig(), seed: int = 0) -> tuple[GraspRegressor, BackboneChoice]:
+                head: HeadConfig = HeadConfig(), seed: int = 0,
+                denoiser: str | None = None) -> tuple[GraspRegressor, BackboneChoice]:
     """The regressor, initialised from seed, with translation statistics of the training examples."""
     torch.manual_seed(seed)
-    backbone, choice = build_backbone(checkpoint, stride)
+    backbone, choice = build_backbone(checkpoint, stride, denoiser)
     t = e.transl[train]
     return GraspRegressor(backbone, head, t.mean(0), t.std(0).clamp_min(1e-4)), choice
 
@@ -140,6 +141,7 @@ def predictions_table(rows: list[dict]) -> pa.Table:
     return tables.build_table(tables.PREDICTIONS, tables.rows_to_columns(tables.PREDICTIONS, rows))
 
 
-def examples_from_tables(tables_dir: Path, renders_dir: Path, size: int, base: Path) -> tuple[Examples, pa.Table]:
+def examples_from_tables(tables_dir: Path, renders_dir: Path, size: int, base: Path,
+                         kinds: tuple[str, ...] = ("input",)) -> tuple[Examples, pa.Table]:
     grasps = tables.read_table(tables_dir / "grasps.parquet")
-    return load_examples(grasps, tables.read_table(renders_dir / "views.parquet"), size, base), grasps
+    return load_examples(grasps, tables.read_table(renders_dir / "views.parquet"), size, base, kinds), grasps

@@ -50,7 +50,7 @@ class HeadOutput:
     wrist_6d: Tensor  # [B, 6]
     joints_6d: Tensor  # [B, 15, 6]
     transl_norm: Tensor  # [B, 3] normalised wrist translation
-    joints2d: Tensor  # [B, 21, 2] in feature-map cells (column, row)
+    joints2d: Tensor  # [B, 21, 2] image coordinates (x, y) over the image size, in [0, 1]
     heatmaps: Tensor  # [B, 21, h, w]
 
 
@@ -61,13 +61,17 @@ class GraspHead(nn.Module):
         super().__init__()
         self.pe_dim = max(2, (channels // 2) // 2 * 2)  # the paper's D = floor(C / 2), even
         self.proj = nn.Linear(channels + 2 * self.pe_dim, c.d_model)
-        self.transformer = nn.Transformer(c.d_model, c.heads, c.encoder_layers, c.decoder_layers,
-                                          dim_feedforward=2 * c.d_model, dropout=0.0, batch_first=True)
+        layer = dict(d_model=c.d_model, nhead=c.heads, dim_feedforward=2 * c.d_model, dropout=0.0,
+                     activation="gelu", batch_first=True, norm_first=True)  # pre-norm: stable without warm-up
+        self.encoder = nn.TransformerEncoder(nn.TransformerEncoderLayer(**layer), c.encoder_layers,
+                                             norm=nn.LayerNorm(c.d_model), enable_nested_tensor=False)
+        self.decoder = nn.TransformerDecoder(nn.TransformerDecoderLayer(**layer), c.decoder_layers,
+                                             norm=nn.LayerNorm(c.d_model))
         self.queries = nn.Parameter(0.02 * torch.randn(JOINTS + 1, c.d_model))  # 21 joints, then the global one
         self.beta = nn.Parameter(torch.ones(JOINTS))
         layers, width = [], JOINTS * 2 + c.d_model
         for _ in range(3):
-            layers += [nn.Linear(width, c.mlp_hidden), nn.ReLU()]
+            layers += [nn.Linear(width, c.mlp_hidden), nn.GELU()]
             width = c.mlp_hidden
         self.mlp = nn.Sequential(*layers, nn.Linear(width, 6 + 15 * 6 + 3))
         with torch.no_grad():  # start at the identity rotation: 6D (1, 0, 0, 0, 1, 0)
@@ -78,12 +82,12 @@ class GraspHead(nn.Module):
         b, h, w, _ = feats.shape
         pe = positional_encoding_2d(h, w, self.pe_dim).to(feats)
         tokens = self.proj(torch.cat([feats, pe.expand(b, -1, -1, -1)], -1).reshape(b, h * w, -1))
-        memory = self.transformer.encoder(tokens)
-        out = self.transformer.decoder(self.queries.expand(b, -1, -1), memory)
+        memory = self.encoder(tokens)
+        out = self.decoder(self.queries.expand(b, -1, -1), memory)
         maps = torch.einsum("bjd,bpd->bjp", out[:, :JOINTS], memory).reshape(b, JOINTS, h, w) / math.sqrt(
             memory.shape[-1])
-        heat, joints2d = soft_argmax(maps, self.beta)
-        scale = torch.tensor([w, h], dtype=feats.dtype)
-        y = self.mlp(torch.cat([(joints2d / scale).reshape(b, -1), out[:, JOINTS]], -1))
+        heat, cells = soft_argmax(maps, self.beta)
+        joints2d = (cells + 0.5) / torch.tensor([w, h], dtype=feats.dtype)  # cell centres over the map size
+        y = self.mlp(torch.cat([joints2d.reshape(b, -1), out[:, JOINTS]], -1))
         return HeadOutput(wrist_6d=y[:, :6], joints_6d=y[:, 6:96].reshape(b, 15, 6), transl_norm=y[:, 96:],
                           joints2d=joints2d, heatmaps=heat)

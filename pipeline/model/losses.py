@@ -10,7 +10,10 @@ from torch import Tensor
 
 from pipeline.splat.losses import photometric_loss
 
-WEIGHTS = {"verts": 1e-4, "joints": 1e-4, "pose": 10.0, "transl": 10.0, "reg": 1.0}  # the paper's lambdas
+# The paper's lambdas, and ours for the 2D joints: the soft-argmax joints against the ground-truth joints
+# projected into the input camera (the paper leaves them unsupervised; 0 restores that). Training keeps the
+# 2D term at full weight throughout, outside the alpha schedule.
+WEIGHTS = {"verts": 1e-4, "joints": 1e-4, "pose": 10.0, "transl": 10.0, "reg": 1.0, "joints2d": 100.0}
 
 
 @dataclass
@@ -21,18 +24,21 @@ class ManoTerms:
     joints: Tensor  # [B, 21, 3] mm
     rotations: Tensor  # [B, 16, 3, 3] wrist then the 15 joints
     transl: Tensor  # [B, 3] normalised wrist translation
+    joints2d: Tensor  # [B, 21, 2] joints in the input image, over the image size
 
 
 def mano_losses(pred: ManoTerms, gt: ManoTerms, weights: dict[str, float] = WEIGHTS) -> dict[str, Tensor]:
-    """Each weighted term of L_mano (a zero weight drops a term, as the ablations do) and their sum."""
+    """Each weighted term of L_mano and the 2D joint term (a zero weight drops a term, as the ablations do), and
+    L_mano, the sum of the paper's five."""
     eye = torch.eye(3, dtype=pred.rotations.dtype)
     terms = {"verts": ((pred.verts - gt.verts) ** 2).sum(-1).mean(),
              "joints": ((pred.joints - gt.joints) ** 2).sum(-1).mean(),
              "pose": ((pred.rotations - gt.rotations) ** 2).sum((-1, -2)).mean(),
              "transl": ((pred.transl - gt.transl) ** 2).sum(-1).mean(),
-             "reg": ((pred.rotations[:, 1:] - eye) ** 2).sum((-1, -2)).mean()}
+             "reg": ((pred.rotations[:, 1:] - eye) ** 2).sum((-1, -2)).mean(),
+             "joints2d": ((pred.joints2d - gt.joints2d) ** 2).sum(-1).mean()}
     out = {name: weights[name] * value for name, value in terms.items()}
-    out["mano"] = sum(out.values())
+    out["mano"] = sum(v for name, v in out.items() if name != "joints2d")  # the paper's L_mano
     return out
 
 
@@ -41,6 +47,8 @@ def image_loss(render: Tensor, target: Tensor) -> Tensor:  # [B, H, W, 3]
     return photometric_loss(render, target)
 
 
-def alpha_schedule(epoch: int, epochs: int) -> float:
-    """alpha = 0.5 (1 + cos(pi e / E)): 1 (MANO loss only) at the start, 0 (photometric only) at the end."""
-    return 0.5 * (1 + math.cos(math.pi * epoch / max(1, epochs)))
+def alpha_schedule(epoch: int, epochs: int, warmup: int = 0) -> float:
+    """alpha = 0.5 (1 + cos(pi e / E)): 1 (MANO loss only) at the start, 0 (photometric only) at the end; with
+    warmup, alpha stays 1 for the first warmup epochs and the cosine runs over the rest."""
+    e, span = max(0, epoch - warmup), max(1, epochs - warmup)
+    return 0.5 * (1 + math.cos(math.pi * e / span))

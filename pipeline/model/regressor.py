@@ -18,7 +18,7 @@ class Prediction:
     joint_rots: Tensor  # [B, 15, 3, 3] absolute joint rotations (hands_mean included)
     transl: Tensor  # [B, 3] MANO translation, metres
     transl_norm: Tensor  # [B, 3] as the network output it
-    joints2d: Tensor  # [B, 21, 2] feature-map cells
+    joints2d: Tensor  # [B, 21, 2] image coordinates over the image size, in [0, 1]
 
 
 class GraspRegressor(nn.Module):

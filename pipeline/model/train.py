@@ -17,7 +17,7 @@ from pipeline import atomic
 from pipeline.hand import HandLayer
 from pipeline.hand.rotations import axis_angle_to_matrix
 from pipeline.handsplat.scene import render_scene
-from pipeline.model.data import Examples, GraspViews, to_object
+from pipeline.model.data import Examples, GraspViews, project, to_object
 from pipeline.model.losses import WEIGHTS, ManoTerms, alpha_schedule, image_loss, mano_losses
 from pipeline.model.regressor import GraspRegressor, Prediction
 from pipeline.splat.gaussians import Gaussians
@@ -27,24 +27,33 @@ log = logging.getLogger("grasplat.train")
 
 @dataclass(frozen=True)
 class TrainSettings:
-    """Optimiser and schedule. lr is 1e-3, not the paper's 1e-5: the small default trains from scratch in
-    few epochs; weight decay 1e-2 and the step decay (x0.7) are the paper's."""
+    """Optimiser and schedule. The paper's lr is 1e-5 for a pretrained backbone; the small default trains from
+    scratch in few steps: lr 1e-3 for the CNN and the MLP, attention_lr 1e-4 for the transformer, its queries,
+    input projection and heatmap sharpness (at 1e-3 its attention collapses to the mean grasp). Weight decay
+    1e-2 and the step decay (x0.7) are the paper's."""
 
     epochs: int = 30
     batch_size: int = 8
     lr: float = 1e-3
+    attention_lr: float = 1e-4
     weight_decay: float = 1e-2
     lr_step: int = 10
     lr_gamma: float = 0.7
     photometric: bool = True
+    photometric_warmup: int = 0  # epochs of the MANO loss alone before the alpha schedule starts (the paper: 0)
     photometric_samples: int = 4  # batch members rendered for L_img per step (rendering dominates the step)
     render_size: int = 48
     weights: dict = field(default_factory=lambda: dict(WEIGHTS))
     seed: int = 0
     backend: str = "auto"
 
-    def fingerprint(self) -> str:
-        return hashlib.sha256(json.dumps(dataclasses.asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+    def fingerprint(self, e: Examples, inputs: Tensor) -> str:
+        """Identifies these settings on these examples: a checkpoint of other settings or data is not resumed."""
+        h = hashlib.sha256(json.dumps(dataclasses.asdict(self), sort_keys=True).encode())
+        h.update("\n".join(e.grasp_ids).encode())
+        for t in (inputs, e.wrist_rot, e.hand_pose, e.betas, e.transl, e.cam_to_object):
+            h.update(t.detach().contiguous().numpy().tobytes())
+        return h.hexdigest()[:16]
 
 
 def mano_targets(layer: HandLayer, e: Examples, index: Tensor, transl_mean: Tensor, transl_std: Tensor) -> ManoTerms:
@@ -54,13 +63,15 @@ def mano_targets(layer: HandLayer, e: Examples, index: Tensor, transl_mean: Tens
         joints = axis_angle_to_matrix((e.hand_pose[index] + layer.hands_mean).reshape(-1, 15, 3))
     return ManoTerms(verts=out.vertices * 1000, joints=out.joints21 * 1000,
                      rotations=torch.cat([e.wrist_rot[index, None], joints], 1),
-                     transl=(e.transl[index] - transl_mean) / transl_std)
+                     transl=(e.transl[index] - transl_mean) / transl_std,
+                     joints2d=project(out.joints21, e.intrinsics[index]).clamp(0, 1))
 
 
 def predicted_terms(layer: HandLayer, p: Prediction, betas: Tensor) -> ManoTerms:
     out = layer(p.wrist_rot, p.joint_rots, betas, p.transl)
     return ManoTerms(verts=out.vertices * 1000, joints=out.joints21 * 1000,
-                     rotations=torch.cat([p.wrist_rot[:, None], p.joint_rots], 1), transl=p.transl_norm)
+                     rotations=torch.cat([p.wrist_rot[:, None], p.joint_rots], 1), transl=p.transl_norm,
+                     joints2d=p.joints2d)
 
 
 def photometric(p: Prediction, e: Examples, index: Tensor, views: GraspViews, hand: Gaussians,
@@ -85,12 +96,12 @@ def train(model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews 
     when it holds an earlier run with the same settings; returns one dict of mean loss terms per epoch."""
     torch.manual_seed(s.seed)
     gen = torch.Generator().manual_seed(s.seed)
-    params = [p for p in model.parameters() if p.requires_grad]
-    optimizer = torch.optim.AdamW(params, lr=s.lr, weight_decay=s.weight_decay)
+    optimizer = torch.optim.AdamW(param_groups(model, s), weight_decay=s.weight_decay)
     scheduler = torch.optim.lr_scheduler.StepLR(optimizer, s.lr_step, s.lr_gamma)
-    start, history = _resume(checkpoint, s, model, optimizer, scheduler, gen)
+    key = s.fingerprint(e, inputs)
+    start, history = _resume(checkpoint, key, model, optimizer, scheduler, gen)
     for epoch in range(start, s.epochs):
-        alpha = alpha_schedule(epoch, s.epochs) if s.photometric else 1.0
+        alpha = alpha_schedule(epoch, s.epochs, s.photometric_warmup) if s.photometric else 1.0
         model.train()
         order = torch.randperm(len(e), generator=gen)
         sums: dict[str, float] = {}
@@ -99,7 +110,7 @@ def train(model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews 
             p = model.from_features(inputs[index]) if cached else model(inputs[index])
             terms = mano_losses(predicted_terms(layer, p, e.betas[index]),
                                 mano_targets(layer, e, index, model.transl_mean, model.transl_std), s.weights)
-            loss = alpha * terms["mano"]
+            loss = alpha * terms["mano"] + terms["joints2d"]  # the 2D term (ours) is not scheduled
             if s.photometric and alpha < 1 and views is not None:
                 few = slice(0, s.photometric_samples)
                 terms["img"] = photometric(_first(p, few), e, index[few], views, hand, objects, layer, s, gen)
@@ -118,16 +129,26 @@ def train(model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews 
         scheduler.step()
         history.append({"epoch": epoch, **{k: v / len(e) for k, v in sums.items()}})
         log.info("epoch %d: %s", epoch, ", ".join(f"{k} {v:.4g}" for k, v in history[-1].items() if k != "epoch"))
-        _save(checkpoint, s, model, optimizer, scheduler, gen, epoch, history)
+        _save(checkpoint, key, model, optimizer, scheduler, gen, epoch, history)
     return history
+
+
+def param_groups(model: GraspRegressor, s: TrainSettings) -> list[dict]:
+    """Trainable parameters: the head's attention part at attention_lr, the rest (CNN, MLP) at lr."""
+    attention, rest = [], []
+    for name, p in model.named_parameters():
+        if p.requires_grad:
+            is_attention = name.startswith("head.") and not name.startswith("head.mlp.")
+            (attention if is_attention else rest).append(p)
+    return [{"params": rest, "lr": s.lr}, {"params": attention, "lr": s.attention_lr}]
 
 
 def _first(p: Prediction, few: slice) -> Prediction:
     return Prediction(p.wrist_rot[few], p.joint_rots[few], p.transl[few], p.transl_norm[few], p.joints2d[few])
 
 
-def _save(path: Path, s: TrainSettings, model, optimizer, scheduler, gen, epoch: int, history: list) -> None:
-    state = {"fingerprint": s.fingerprint(), "epoch": epoch, "model": model.state_dict(),
+def _save(path: Path, key: str, model, optimizer, scheduler, gen, epoch: int, history: list) -> None:
+    state = {"fingerprint": key, "epoch": epoch, "model": model.state_dict(),
              "optimizer": optimizer.state_dict(), "scheduler": scheduler.state_dict(), "rng": gen.get_state(),
              "history": json.dumps(history)}
     save_torch(path, state)
@@ -140,12 +161,12 @@ def save_torch(path: Path, obj) -> None:
     atomic.write_bytes(path, buf.getvalue())
 
 
-def _resume(path: Path, s: TrainSettings, model, optimizer, scheduler, gen) -> tuple[int, list]:
+def _resume(path: Path, key: str, model, optimizer, scheduler, gen) -> tuple[int, list]:
     if not path.is_file():
         return 0, []
     state = torch.load(path, map_location="cpu", weights_only=True)
-    if state.get("fingerprint") != s.fingerprint():
-        log.info("checkpoint %s is from other settings: starting afresh", path)
+    if state.get("fingerprint") != key:
+        log.info("checkpoint %s is from other settings or data: starting afresh", path)
         return 0, []
     model.load_state_dict(state["model"])
     optimizer.load_state_dict(state["optimizer"])

@@ -32,9 +32,9 @@ class ViTConfig:
 
 
 class Block(nn.Module):
-    """Pre-norm attention and MLP with LayerScale, Meta's parameter names."""
+    """Pre-norm attention and MLP with LayerScale (or without, as DVT's denoiser block), Meta's/timm's names."""
 
-    def __init__(self, c: ViTConfig) -> None:
+    def __init__(self, c: ViTConfig, layer_scale: bool = True) -> None:
         super().__init__()
         self.heads = c.heads
         self.norm1, self.norm2 = nn.LayerNorm(c.dim, eps=1e-6), nn.LayerNorm(c.dim, eps=1e-6)
@@ -43,7 +43,11 @@ class Block(nn.Module):
         self.mlp = nn.Module()
         self.mlp.fc1, self.mlp.fc2 = nn.Linear(c.dim, c.mlp_dim), nn.Linear(c.mlp_dim, c.dim)
         self.ls1, self.ls2 = nn.Module(), nn.Module()
-        self.ls1.gamma, self.ls2.gamma = nn.Parameter(torch.ones(c.dim)), nn.Parameter(torch.ones(c.dim))
+        if layer_scale:
+            self.ls1.gamma, self.ls2.gamma = nn.Parameter(torch.ones(c.dim)), nn.Parameter(torch.ones(c.dim))
+        else:
+            self.ls1.register_buffer("gamma", torch.ones(c.dim), persistent=False)
+            self.ls2.register_buffer("gamma", torch.ones(c.dim), persistent=False)
 
     def forward(self, x: Tensor) -> Tensor:  # [B, T, D] -> [B, T, D]
         b, t, d = x.shape

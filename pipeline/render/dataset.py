@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,6 +38,7 @@ class RenderSettings:
     supersample: int = 2  # s x s samples per pixel, averaged: anti-aliased images (OSMesa has no MSAA)
     heldout_every: int = 8  # every n-th object view (and hand pose) is held out for evaluation
     grasp_views: int = 8  # the predefined viewpoints the photometric loss samples from
+    input_views: int = 4  # input images per grasp: the canonical one, then jittered cameras (training augmentation)
     hand_poses: int = 12  # poses of the hand alone: open, grasp poses, then synergy samples
     hand_views: int = 6  # views of each hand pose
 
@@ -59,6 +61,14 @@ def input_camera_in_object_frame(grasp: dict, start_rot: np.ndarray, start_trans
     return np.linalg.inv(to_world) @ np.asarray(grasp["input_camera"], np.float64).reshape(4, 4)
 
 
+def input_cameras(grasp: dict, start_pose: tuple, count: int) -> list[tuple[str, np.ndarray]]:
+    """(kind, camera-to-object [4, 4]): the canonical input camera, then count - 1 jittered about the object,
+    seeded by the grasp id."""
+    c2w = input_camera_in_object_frame(grasp, *start_pose)
+    rng = np.random.default_rng(int(hashlib.sha256(grasp["sequence_id"].encode()).hexdigest()[:16], 16))
+    return [("input", c2w)] + [("input_aug", camera.jitter_camera(c2w, np.zeros(3), rng)) for _ in range(count - 1)]
+
+
 def render_object_views(renderer: Renderer, object_id: str, vertices: np.ndarray, s: RenderSettings, out: Path,
                         base: Path) -> list[dict]:
     """Views of the object alone on a sphere around it (the scene holds the object only)."""
@@ -74,13 +84,16 @@ def render_object_views(renderer: Renderer, object_id: str, vertices: np.ndarray
 
 def render_grasp_views(renderer: Renderer, layer: HandLayer, asset: HandAsset, object_id: str, vertices: np.ndarray,
                        grasp: dict, start_pose: tuple, s: RenderSettings, out: Path, base: Path) -> list[dict]:
-    """The input image (object alone, canonical camera) and hand + object from the predefined viewpoints."""
+    """The input images (object alone: the canonical camera, then jittered ones) and hand + object from the
+    predefined viewpoints."""
     grasp_id = grasp["sequence_id"]
     stem = grasp_id.replace("/", "-")
     renderer.set_mesh(HAND, None)
-    c2w = input_camera_in_object_frame(grasp, *start_pose)
-    rows = [view_row(f"{stem}-input", "input", object_id, grasp_id, "train", c2w,
-                 write_view(renderer.render(c2w), out, f"{stem}-input", base), s)]
+    rows = []
+    for k, (kind, c2w) in enumerate(input_cameras(grasp, start_pose, s.input_views)):
+        view_id = f"{stem}-input" + (f"-{k:02d}" if k else "")
+        rows.append(view_row(view_id, kind, object_id, grasp_id, "train", c2w,
+                             write_view(renderer.render(c2w), out, view_id, base), s))
     renderer.set_mesh(HAND, hand_mesh(layer, asset, grasp))
     radius = camera.distance_for_fov(camera.bounding_radius(vertices) + 0.1, s.fov_deg, fill=0.9)
     for k, view in enumerate(orbit(np.zeros(3), radius, s.grasp_views, upper_only=True)):

@@ -2,7 +2,7 @@ import torch
 
 from pipeline.hand import HandLayer
 from pipeline.hand.rotations import axis_angle_to_matrix
-from pipeline.model.data import to_camera, to_object
+from pipeline.model.data import project, to_camera, to_object
 
 
 def test_camera_frame_hand_is_the_object_frame_hand_seen_by_the_camera(open_hand):
@@ -24,3 +24,10 @@ def test_camera_frame_hand_is_the_object_frame_hand_seen_by_the_camera(open_hand
     back_rot, back_transl = to_object(rc, tc, offset, c2o)
     torch.testing.assert_close(back_rot, rot, atol=1e-5, rtol=0)
     torch.testing.assert_close(back_transl, transl, atol=1e-5, rtol=0)
+
+
+def test_projection_with_intrinsics_over_the_image_size():
+    K = torch.tensor([[[1.5, 0.0, 0.5], [0.0, 1.5, 0.5], [0.0, 0.0, 1.0]]])
+    points = torch.tensor([[[0.0, 0.0, 2.0], [0.2, -0.4, 0.5], [1.0, 1.0, 3.0]]])
+    expected = torch.tensor([[[0.5, 0.5], [0.5 + 1.5 * 0.4, 0.5 - 1.5 * 0.8], [1.0, 1.0]]])
+    torch.testing.assert_close(project(points, K), expected)

@@ -5,7 +5,7 @@ import torch
 from pipeline.hand.rotations import axis_angle_to_matrix, matrix_to_rotation_6d, rotation_6d_to_matrix
 from pipeline.model.backbone import SmallBackbone, build_backbone
 from pipeline.model.head import GraspHead, positional_encoding_2d, soft_argmax
-from pipeline.model.losses import ManoTerms, alpha_schedule, mano_losses
+from pipeline.model.losses import WEIGHTS, ManoTerms, alpha_schedule, mano_losses
 
 
 def test_soft_argmax_recovers_a_known_peak():
@@ -53,14 +53,18 @@ def test_backbone_choice_without_a_checkpoint_is_the_small_cnn():
 def test_mano_loss_terms_weights_and_alpha_endpoints():
     b = 2
     gt = ManoTerms(verts=torch.zeros(b, 778, 3), joints=torch.zeros(b, 21, 3),
-                   rotations=torch.eye(3).expand(b, 16, 3, 3), transl=torch.zeros(b, 3))
+                   rotations=torch.eye(3).expand(b, 16, 3, 3), transl=torch.zeros(b, 3),
+                   joints2d=torch.zeros(b, 21, 2))
     pred = ManoTerms(verts=torch.full((b, 778, 3), 10.0), joints=torch.full((b, 21, 3), 1.0),
-                     rotations=torch.eye(3).expand(b, 16, 3, 3), transl=torch.ones(b, 3))
+                     rotations=torch.eye(3).expand(b, 16, 3, 3), transl=torch.ones(b, 3),
+                     joints2d=torch.full((b, 21, 2), 0.1))
     terms = mano_losses(pred, gt)
     assert math.isclose(terms["verts"].item(), 1e-4 * 300, rel_tol=1e-6)
     assert math.isclose(terms["joints"].item(), 1e-4 * 3, rel_tol=1e-6)
     assert math.isclose(terms["transl"].item(), 10 * 3, rel_tol=1e-6) and terms["pose"] == 0 and terms["reg"] == 0
-    assert math.isclose(terms["mano"].item(), 0.03 + 0.0003 + 30, rel_tol=1e-6)
-    no_pose = mano_losses(pred, gt, {"verts": 1e-4, "joints": 1e-4, "pose": 0.0, "transl": 0.0, "reg": 1.0})
+    assert math.isclose(terms["joints2d"].item(), 100 * 0.02, rel_tol=1e-5)
+    assert math.isclose(terms["mano"].item(), 0.03 + 0.0003 + 30, rel_tol=1e-6)  # L_mano: the paper's five
+    no_pose = mano_losses(pred, gt, dict(WEIGHTS, pose=0.0, transl=0.0))
     assert no_pose["transl"] == 0
     assert alpha_schedule(0, 10) == 1.0 and abs(alpha_schedule(10, 10)) < 1e-12 and alpha_schedule(5, 10) == 0.5
+    assert alpha_schedule(4, 10, warmup=4) == 1.0 and alpha_schedule(7, 10, warmup=4) == 0.5

@@ -17,7 +17,8 @@ def _examples(n: int = 12) -> Examples:
     images[:, 0] = transl[:, :1, None] * 10  # the translation is visible in the red channel
     return Examples([f"g{i}" for i in range(n)], ["o"] * n, images,
                     axis_angle_to_matrix(0.3 * torch.randn(n, 3, generator=g)), 0.2 * torch.randn(n, 45, generator=g),
-                    torch.zeros(n, 10), transl, torch.zeros(n, 3), torch.eye(4).repeat(n, 1, 1))
+                    torch.zeros(n, 10), transl, torch.zeros(n, 3), torch.eye(4).repeat(n, 1, 1),
+                    torch.tensor([[1.2, 0, 0.5], [0, 1.2, 0.5], [0, 0, 1]]).repeat(n, 1, 1))
 
 
 class _Interrupt:
@@ -60,6 +61,8 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path, open_hand
     assert [round(h["total"], 5) for h in resumed] == [round(h["total"], 5) for h in whole]
     other = dataclasses.replace(s, epochs=2)  # other settings: the checkpoint is not reused
     assert len(train(_model(e)[0], e, e.images, None, None, {}, layer, other, tmp_path / "b.pt")) == 2
+    moved = dataclasses.replace(e, transl=e.transl + 0.01)  # other data: not reused either
+    assert train(_model(e)[0], moved, e.images, None, None, {}, layer, other, tmp_path / "b.pt")[0]["epoch"] == 0
 
 
 def test_translation_is_de_normalised_with_training_statistics():

@@ -23,7 +23,9 @@ def test_views_table_and_files(one_object_dataset, open_hand, tmp_path):
     root = one_object_dataset[0]
     assert rejects.num_rows == 0
     kinds = views.to_pandas().kind.value_counts().to_dict()
-    assert kinds == {"object": 8, "input": 1, "grasp": 2, "hand": 8}
+    assert kinds == {"object": 8, "input": 1, "input_aug": SETTINGS.input_views - 1, "grasp": 2, "hand": 8}
+    inputs = views.to_pandas().query("kind in ('input', 'input_aug')")
+    assert len({tuple(c) for c in inputs.camera_to_world}) == SETTINGS.input_views  # each from its own camera
     assert poses.column("source").to_pylist() == ["open", "grasp", "random", "random"]
     assert poses.column("split").to_pylist() == ["train", "train", "train", "test"]
     hand_view = views.to_pandas().query("kind == 'hand'").iloc[0]
@@ -58,7 +60,7 @@ def test_same_params_give_same_bytes(one_object_dataset, open_hand, tmp_path):
         _render(one_object_dataset, open_hand, tmp_path / run)
         digests.append({p.relative_to(tmp_path / run).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
                         for p in sorted((tmp_path / run).rglob("*.png"))})
-    assert digests[0] == digests[1] and len(digests[0]) == 3 * (11 + 8) + 1  # views and the object's sheet
+    assert digests[0] == digests[1] and len(digests[0]) == 3 * (14 + 8) + 1  # views and the object's sheet
 
 
 def test_a_broken_mesh_lands_in_rejects(one_object_dataset, open_hand, tmp_path):
@@ -70,7 +72,7 @@ def test_a_broken_mesh_lands_in_rejects(one_object_dataset, open_hand, tmp_path)
     objects = pa.concat_tables([t.objects, pa.Table.from_pylist([row], schema=t.objects.schema)])
     views, _, rejects = _render(one_object_dataset, open_hand, tmp_path, objects)
     assert rejects.to_pylist()[0]["item"] == "broken" and "NaN" in rejects.to_pylist()[0]["reason"]
-    assert views.num_rows == 11 + 8  # the good object and the hand still rendered
+    assert views.num_rows == 14 + 8  # the good object and the hand still rendered
 
 
 def test_worker_processes_give_the_same_views(one_object_dataset, open_hand, tmp_path):
