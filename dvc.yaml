@@ -98,6 +98,18 @@ stages:
       - fit_hand
     outs:
       - ${fit_hand.out_dir}
+  collision:
+    cmd: python -m stages.collision
+    deps:
+      - stages/collision.py
+      - stages/_cli.py
+      - pipeline/sim/collision.py
+      - pipeline/ingest
+      - ${ingest.out_dir}
+    params:
+      - collision
+    outs:
+      - ${collision.out_dir}
   train:
     foreach:  # the paper's Table I variants, at the embedded default's size
       full: {photometric: true, input_size: 128, stride: 7, pose_transl: true}
@@ -152,3 +164,23 @@ stages:
       metrics:
         - ${evaluate.metrics_dir}/${item}.json:
             cache: false
+  simulate:
+    cmd: python -m stages.simulate
+    deps:
+      - stages/simulate.py
+      - stages/_cli.py
+      - pipeline/sim
+      - pipeline/hand
+      - pipeline/model/data.py
+      - ${ingest.out_dir}
+      - ${render.out_dir}
+      - ${collision.out_dir}
+      - ${evaluate.predictions_dir}
+    params:
+      - hand
+      - simulate
+    outs:
+      - ${simulate.out_dir}
+    metrics:
+      - ${simulate.metrics_file}:
+          cache: false

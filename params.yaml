@@ -54,9 +54,17 @@ fit_hand:
   out_dir: data/hand_splat      # hand.ply, hand_fit.parquet, grasp_check.parquet, side_by_side.png, grasp_check.png
   per_face: 2                   # Gaussians per mesh face at the start (densification adds more, keeping the face)
   sh_degree: 1
-  iterations: 1000
+  iterations: 600
   backend: auto                 # auto | cpu | gsplat | reference
   seed: 0
+collision:
+  tables_dir: data/tables       # ingest's objects table
+  out_dir: data/collision       # <object_id>/part_NN.obj, collision.parquet, rejects.parquet
+  convex_ratio: 0.95            # volume / hull volume above which an object is its own hull
+  threshold: 0.05               # CoACD concavity threshold (lower: more, finer parts; its default)
+  max_parts: 24                 # most convex parts per object
+  seed: 0
+  workers: 2
 train:
   variant: full                 # set per variant by dvc.yaml (foreach); models/<variant>/, dvclive/<variant>/
   tables_dir: data/tables
@@ -71,14 +79,14 @@ train:
   input_size: 128               # input image edge (the paper: 512; ablation 224)
   stride: 7                     # ViT patch stride 7 or 14 (the small CNN: 8 or 16)
   photometric: true             # add the 3DGS photometric loss (alpha schedule)
-  photometric_warmup: 12        # epochs of the MANO loss alone before the schedule starts (the paper: 0)
+  photometric_warmup: 10        # epochs of the MANO loss alone before the schedule starts (the paper: 0)
   pose_transl: true             # keep L_pose and L_transl
-  epochs: 24
+  epochs: 20
   batch_size: 16                # images per step
   lr: 0.001                     # CNN and MLP (the paper: 1e-5 for its pretrained DINOv2; raised for the small default)
   attention_lr: 0.0001          # the head's transformer, queries, projection, heatmap sharpness (1e-3 collapses it)
   weight_decay: 0.01
-  lr_step: 8                    # epochs between learning-rate decays (x lr_gamma)
+  lr_step: 7                    # epochs between learning-rate decays (x lr_gamma)
   lr_gamma: 0.7
   render_size: 48               # photometric loss resolution (grasp views downsampled)
   photometric_samples: 2        # batch members rendered for the photometric loss per step
@@ -88,3 +96,29 @@ evaluate:
   variant: full
   predictions_dir: data/predictions
   metrics_dir: metrics
+simulate:
+  tables_dir: data/tables
+  renders_dir: data/renders     # the input cameras that move predictions into the object's frame
+  predictions_dir: data/predictions
+  collision_dir: data/collision
+  out_dir: data/trials          # trials.parquet
+  metrics_file: metrics/simulate.json
+  variants: [full, no_photometric, input_64, stride_14, no_pose_transl]
+  baselines_from: full          # the mean and retrieval baselines are tried from this variant's predictions
+  hands: [mano_capsule, softhand]
+  save_mjcf: []                 # trials to write as MJCF for mujoco.viewer: "variant/method/grasp_id" or a grasp id
+  timestep: 0.004               # s (DexGraspBench's)
+  solver: newton                # newton | cg | pgs
+  cone: elliptic                # elliptic | pyramidal
+  friction: 1.5                 # sliding friction of hand and object (MuJoCo combines by max)
+  density: 400.0                # kg/m^3 of every object
+  finger_kp: 5.0                # N m / rad of the MANO-capsule hand's finger servos
+  open_angle: 0.15              # rad each finger joint starts opened from the grasp (the pre-grasp)
+  squeeze: 0.1                  # rad beyond the grasp's pose the fingers close to
+  hold_time: 0.5                # s of force per direction
+  hold_force_g: 1.0             # force along +-x, +-y, +-z in object weights
+  max_penetration_m: 0.01       # deeper at the grasp: failure "penetration"
+  min_fingers: 2                # the paper's rule: at least two fingers touch
+  max_displacement_m: 0.02      # hold rule: the object moves less than this ...
+  max_rotation_deg: 15.0        # ... and turns less than this, in every direction
+  workers: 2

@@ -195,6 +195,39 @@ HAND_POSES = _schema("hand_poses", "Hand poses rendered alone for the hand model
        "translation are zero", "rad"),
 ], ["pose_id"])
 
+COLLISION = _schema("collision", "One row per object: its convex collision parts for MuJoCo.", [
+    _f("object_id", pa.string(), "object"),
+    _f("method", pa.string(), "hull (nearly convex: its convex hull) | coacd (CoACD's parts) | hull_fallback "
+       "(CoACD failed: the hull, see note)"),
+    _f("parts", pa.int32(), "number of convex parts"),
+    _f("part_paths", pa.list_(pa.string()), "OBJ file of each part, object frame, metres"),
+    _f("volume_ratio", pa.float32(), "summed part volume over the mesh's volume (NaN when the mesh is not closed)"),
+    _f("note", pa.string(), "why a fallback was taken; empty otherwise"),
+], ["object_id"])
+
+TRIALS = _schema("trials", "One row per simulated grasp trial (MuJoCo): a hand model placed by a grasp, closed on "
+                 "the object, then held against forces along +x, -x, +y, -y, +z, -z of the object's frame.", [
+    _f("variant", pa.string(), "trained variant whose prediction this is; ground_truth for the dataset's grasps"),
+    _f("method", pa.string(), "model | mean | retrieval | ground_truth"),
+    _f("hand", pa.string(), "mano_capsule | softhand"),
+    _f("grasp_id", pa.string(), "sequence_id of the grasp"),
+    _f("object_id", pa.string(), "object grasped"),
+    _f("split", pa.string(), "train | test | zeroshot"),
+    _f("contact_success", pa.bool_(), "the paper's rule: at least two fingers touch the object after closing"),
+    _f("hold_success", pa.bool_(), "the stricter rule: also held within the displacement and rotation limits in "
+       "all six directions"),
+    _f("failure", pa.string(), "empty on success; nan_prediction | penetration | few_contacts | pushed_out | "
+       "dropped"),
+    _f("fingers_touching", pa.int32(), "fingers (thumb to pinky) touching after closing"),
+    *[_f(f"touch_{f}", pa.bool_(), f"the {f} touches the object after closing")
+      for f in ("thumb", "index", "middle", "ring", "pinky")],
+    _f("penetration_m", pa.float32(), "deepest point of the hand inside the object at the grasp", "m"),
+    _f("displacement_m", vec(6), "object displacement per hold direction (+x, -x, +y, -y, +z, -z); NaN when no "
+       "hold was run", "m"),
+    _f("rotation_deg", vec(6), "object rotation per hold direction; NaN when no hold was run", "deg"),
+    _f("sim_seconds", pa.float32(), "simulated time of the trial", "s"),
+], ["variant", "method", "hand", "grasp_id"])
+
 REJECTS = _schema("rejects", "Inputs that were not ingested, with the reason; everything else was.", [
     _f("stage", pa.string(), "stage that rejected the item"),
     _f("kind", pa.string(), "object | sequence | grasp | view"),

@@ -57,7 +57,7 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     dvc = [sys.executable, "-m", "dvc"]
     first = _run(dvc + ["repro"], tmp_path)
     for stage in ("synthesize", "ingest", "render", "fit_objects", "fit_hand", "train@full", "train@no_photometric",
-                  "evaluate@full", "evaluate@stride_14"):
+                  "evaluate@full", "evaluate@stride_14", "collision", "simulate"):
         assert f"Running stage '{stage}'" in first
     objects = pq.read_table(tmp_path / "data/tables/objects.parquet")
     assert objects.num_rows == 3 and set(objects.column("source").to_pylist()) == {"embedded"}
@@ -66,7 +66,7 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     grasps = pq.read_table(tmp_path / "data/tables/grasps.parquet")
     assert grasps.num_rows == sum(1 for f in tries.column("sequence_file").to_pylist() if f) > 0
     views = pq.read_table(tmp_path / "data/renders/views.parquet")
-    assert views.num_rows == 3 * 4 + 2 * grasps.num_rows + 4 * 2
+    assert views.num_rows == 3 * 4 + (1 + 4) * grasps.num_rows + 4 * 2  # one grasp view, four input views
     splats = pq.read_table(tmp_path / "data/splats/splats.parquet")
     assert splats.column("object_id").to_pylist() == objects.column("object_id").to_pylist()
     assert all((tmp_path / p).is_file() for p in splats.column("ply_path").to_pylist())
@@ -76,5 +76,8 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     metrics = json.loads((tmp_path / "metrics/full.json").read_text())
     assert "small trainable CNN" in metrics["backbone"]
     assert (tmp_path / "dvclive/full/metrics.json").is_file()
+    trials = pq.read_table(tmp_path / "data/trials/trials.parquet")
+    assert set(trials.column("method").to_pylist()) == {"ground_truth", "model", "mean", "retrieval"}
+    assert "ground_truth/ground_truth/mano_capsule/all" in json.loads((tmp_path / "metrics/simulate.json").read_text())
     second = _run(dvc + ["repro"], tmp_path)
     assert "Running stage" not in second and "up to date" in second

@@ -1,0 +1,1 @@
+"""Grasp trials in MuJoCo: hand models placed from MANO grasps, object collision parts, the trial protocol."""

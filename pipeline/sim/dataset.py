@@ -1,0 +1,244 @@
+"""Which grasps to try (the dataset's, and each variant's predictions moved into the object's frame), and the
+trials of one object's grasps with each hand model, as trials-table rows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import open3d as o3d
+import pyarrow as pa
+import torch
+import trimesh
+
+from pipeline import tables
+from pipeline.executor import map_ordered
+from pipeline.hand import HandLayer
+from pipeline.hand.asset import HandAsset
+from pipeline.hand.rotations import axis_angle_to_matrix, matrix_to_axis_angle
+from pipeline.ingest import meshes
+from pipeline.model.data import to_object
+from pipeline.sim.capsule_hand import capsule_hand, palm_side
+from pipeline.sim.collision import read_parts
+from pipeline.sim.softhand import SoftHandSettings, add_softhand, softhand_control, softhand_pose
+from pipeline.sim.scene import Physics, add_capsule_hand, add_object, capsule_control, new_spec
+from pipeline.sim.trial import (DIRECTIONS, FINGER_NAMES, Protocol, TrialResult, geom_owners, hand_object_contacts,
+                                 run_trial)
+
+
+HANDS = ("mano_capsule", "softhand")
+
+
+@dataclass(frozen=True)
+class GraspToTest:
+    """A grasp in the object's frame (the grasps table's MANO convention) and where it came from."""
+
+    variant: str
+    method: str
+    grasp_id: str
+    object_id: str
+    split: str
+    hand_rot: np.ndarray  # [3] axis-angle
+    hand_pose: np.ndarray  # [45] minus hands_mean
+    betas: np.ndarray  # [10]
+    hand_trans: np.ndarray  # [3] m
+
+
+def ground_truth(grasps: pa.Table, splits: dict[str, str] | None = None) -> list[GraspToTest]:
+    """Every grasp of the dataset, as the sanity ceiling; splits (grasp id -> split) relabels grasps, e.g. as the
+    evaluation's test and zero-shot sets."""
+    splits = splits or {}
+    return [GraspToTest("ground_truth", "ground_truth", g["sequence_id"], g["object_id"],
+                        splits.get(g["sequence_id"], g["split"]),
+                        *(np.asarray(g[k], np.float64) for k in ("hand_rot", "hand_pose", "betas", "hand_trans")))
+            for g in grasps.to_pylist()]
+
+
+def from_predictions(predictions: pa.Table, grasps: pa.Table, views: pa.Table, methods: tuple[str, ...]
+                     ) -> list[GraspToTest]:
+    """Predictions of methods (camera frame) moved into the object's frame through each grasp's input camera."""
+    by_id = {g["sequence_id"]: g for g in grasps.to_pylist()}
+    cams = {r["grasp_id"]: r["camera_to_world"] for r in views.to_pylist() if r["kind"] == "input"}
+    rows = [r for r in predictions.to_pylist() if r["method"] in methods and r["grasp_id"] in cams]
+    if not rows:
+        return []
+    f = lambda key, src: torch.as_tensor(np.asarray([s[key] for s in src], np.float64))  # noqa: E731
+    gts = [by_id[r["grasp_id"]] for r in rows]
+    offset = f("wrist", gts) - f("hand_trans", gts)
+    c2o = torch.as_tensor(np.asarray([cams[r["grasp_id"]] for r in rows], np.float64)).reshape(-1, 4, 4)
+    rot, trans = to_object(axis_angle_to_matrix(f("pred_global_orient", rows)), f("pred_transl", rows), offset, c2o)
+    rotvec = matrix_to_axis_angle(rot).numpy()
+    return [GraspToTest(r["variant"], r["method"], r["grasp_id"], r["object_id"], r["split"], rotvec[k],
+                        np.asarray(r["pred_hand_pose"], np.float64), np.asarray(g["betas"], np.float64),
+                        trans[k].numpy()) for k, (r, g) in enumerate(zip(rows, gts))]
+
+
+class MeshDepth:
+    """How deep points go inside a closed object mesh (open3d's signed distance; ~15x trimesh's here)."""
+
+    def __init__(self, mesh: trimesh.Trimesh) -> None:
+        self.scene = None
+        if mesh.is_watertight:
+            self.scene = o3d.t.geometry.RaycastingScene()
+            self.scene.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)),
+                                     o3d.core.Tensor(np.asarray(mesh.faces, np.uint32)))
+
+    def __call__(self, points: np.ndarray) -> float | None:  # [V, 3] -> m, None when the mesh is not closed
+        if self.scene is None:
+            return None
+        signed = self.scene.compute_signed_distance(o3d.core.Tensor(np.asarray(points, np.float32))).numpy()
+        return float(max(0.0, -signed.min()))
+
+
+class TrialRunner:
+    """Poses hands with one hand layer and runs the trials of grasps on one object at a time."""
+
+    def __init__(self, asset: HandAsset, physics: Physics, protocol: Protocol,
+                 softhand: SoftHandSettings = SoftHandSettings()) -> None:
+        self.layer = HandLayer(asset)
+        self.softhand = softhand
+        self.owner = asset.weights.argmax(1)
+        self.physics, self.protocol = physics, protocol
+        with torch.no_grad():
+            curled = self.layer(torch.zeros(1, 3), torch.zeros(1, 45)).joints21[0].double().numpy()
+        self.side = palm_side(curled)  # the grasps table's zero pose is MANO's mean (curled) hand
+
+    def posed(self, g: GraspToTest) -> tuple[np.ndarray, np.ndarray]:
+        """Joints [21, 3] and vertices [778, 3] of the grasp's hand, object frame."""
+        t = lambda a: torch.as_tensor(np.asarray(a, np.float32))[None]  # noqa: E731
+        with torch.no_grad():
+            out = self.layer(t(g.hand_rot), t(g.hand_pose), t(g.betas), t(g.hand_trans))
+        return out.joints21[0].double().numpy(), out.vertices[0].double().numpy()
+
+    def capsule_scene(self, g: GraspToTest, parts: list) -> mujoco.MjSpec:
+        joints, verts = self.posed(g)
+        bones, hinges = capsule_hand(joints, verts, self.owner, self.side)
+        spec = new_spec(self.physics)
+        add_capsule_hand(spec, bones, hinges, self.physics)
+        add_object(spec, parts, self.physics)
+        return spec
+
+    def softhand_scene(self, g: GraspToTest, parts: list, withdraw: float = 0.0) -> mujoco.MjSpec:
+        """The SoftHand at g's wrist frame, moved withdraw metres back along its palm's normal."""
+        position, rotation = softhand_pose(self.posed(g)[0], self.side, self.softhand.tilt_deg)
+        spec = new_spec(self.physics)
+        add_softhand(spec, position - withdraw * rotation[:, 1], rotation, self.physics, self.softhand)
+        add_object(spec, parts, self.physics)
+        return spec
+
+    def softhand_placed(self, g: GraspToTest, parts: list) -> tuple[mujoco.MjSpec, mujoco.MjModel]:
+        """The SoftHand's scene, withdrawn along its palm's normal (5 mm steps, up to softhand.max_withdraw) until
+        the open hand is no deeper in the object than the protocol allows: it is larger than MANO's hand and its
+        straight open fingers can cut through an object that MANO's curled ones wrap around."""
+        steps = int(round(self.softhand.max_withdraw / 0.005))
+        for k in range(steps + 1):
+            spec = self.softhand_scene(g, parts, 0.005 * k)
+            model = spec.compile()
+            data = mujoco.MjData(model)
+            mujoco.mj_forward(model, data)
+            depth = max([0.0] + [-d for _, d in hand_object_contacts(model, data, geom_owners(model))])
+            if depth <= self.protocol.max_penetration:
+                break
+        return spec, model
+
+    def trial(self, g: GraspToTest, parts: list, depth_of: MeshDepth, hand: str = "mano_capsule") -> TrialResult:
+        """The trial of g with hand (mano_capsule | softhand); a non-finite grasp is a failed trial, not an error.
+
+        The MANO-capsule hand's penetration is its mesh's depth in the object; the SoftHand's, its geoms'."""
+        values = np.concatenate([g.hand_rot, g.hand_pose, g.betas, g.hand_trans])
+        if not np.isfinite(values).all():
+            return TrialResult.invalid("nan_prediction")
+        if hand == "softhand":
+            model = self.softhand_placed(g, parts)[1]
+            return run_trial(model, softhand_control(model), self.protocol)
+        model = self.capsule_scene(g, parts).compile()
+        return run_trial(model, capsule_control(model, self.physics), self.protocol, depth_of(self.posed(g)[1]))
+
+
+def trial_row(g: GraspToTest, hand: str, r: TrialResult) -> dict:
+    """A trials-table row."""
+    nan6 = [float("nan")] * len(DIRECTIONS)
+    return {"variant": g.variant, "method": g.method, "hand": hand, "grasp_id": g.grasp_id, "object_id": g.object_id,
+            "split": g.split, "contact_success": r.contact_success, "hold_success": r.hold_success,
+            "failure": r.failure, "fingers_touching": sum(r.contacts.get(f, False) for f in FINGER_NAMES),
+            **{f"touch_{f}": bool(r.contacts.get(f, False)) for f in FINGER_NAMES},
+            "penetration_m": r.penetration, "displacement_m": r.displacement or nan6,
+            "rotation_deg": r.rotation_deg or nan6, "sim_seconds": r.sim_seconds}
+
+
+def trials_table(rows: list[dict]) -> pa.Table:
+    return tables.build_table(tables.TRIALS, tables.rows_to_columns(tables.TRIALS, rows))
+
+
+def load_parts(collision_row: dict, base: Path) -> list:
+    """The collision parts of a collision-table row."""
+    return read_parts([base / p for p in collision_row["part_paths"]])
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(asset: HandAsset, physics: Physics, protocol: Protocol, hands: tuple, base: Path) -> None:
+    _WORKER.update(runner=TrialRunner(asset, physics, protocol), hands=hands, base=base)
+
+
+def _object_task(job: tuple) -> list[dict]:
+    obj, collision_row, tests = job
+    base, runner = _WORKER["base"], _WORKER["runner"]
+    mesh = meshes.load_object_mesh(obj, base)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    depth, parts = MeshDepth(mesh), load_parts(collision_row, base)
+    return [trial_row(g, hand, runner.trial(g, parts, depth, hand)) for g in tests for hand in _WORKER["hands"]]
+
+
+def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], asset: HandAsset, physics: Physics,
+             protocol: Protocol, base: Path, hands: tuple[str, ...] = HANDS, workers: int = 1) -> pa.Table:
+    """The trials table of every grasp to test, with each hand, whose object has collision parts; one object
+    per task."""
+    parts = {r["object_id"]: r for r in collision.to_pylist()}
+    jobs = []
+    for obj in objects.to_pylist():
+        mine = [g for g in tests if g.object_id == obj["object_id"]]
+        if mine and obj["object_id"] in parts:
+            jobs.append((obj, parts[obj["object_id"]], mine))
+    rows = map_ordered(_object_task, jobs, workers, _init_worker, (asset, physics, protocol, tuple(hands), base),
+                       desc="simulate")
+    return trials_table([r for chunk in rows for r in chunk])
+
+
+def accuracy(trials: pa.Table) -> dict:
+    """Grasp accuracy under both rules per method (variant/method), hand and split (and over all splits)."""
+    out: dict = {}
+    for r in trials.to_pylist():
+        for split in (r["split"], "all"):
+            out.setdefault(f"{r['variant']}/{r['method']}/{r['hand']}/{split}", []).append(r)
+    return {key: {"trials": len(rows), "contact_rate": sum(r["contact_success"] for r in rows) / len(rows),
+                  "hold_rate": sum(r["hold_success"] for r in rows) / len(rows)} for key, rows in sorted(out.items())}
+
+
+def scene_xml(runner: TrialRunner, g: GraspToTest, parts: list, hand: str) -> str:
+    """The MJCF of g's trial scene with hand (at the grasp, before the trial opens the fingers), for
+    `python -m mujoco.viewer --mjcf=FILE`."""
+    spec = runner.softhand_placed(g, parts)[0] if hand == "softhand" else runner.capsule_scene(g, parts)
+    spec.compile()
+    return spec.to_xml()
+
+
+def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table, collision: pa.Table,
+                 asset: HandAsset, physics: Physics, protocol: Protocol, base: Path) -> list[tuple[str, str]]:
+    """(file name, MJCF) of each wanted trial, named "variant/method/grasp_id" or a bare grasp id (its
+    ground-truth grasp), with every hand."""
+    runner = TrialRunner(asset, physics, protocol)
+    parts = {r["object_id"]: r for r in collision.to_pylist()}
+    by_key = {f"{g.variant}/{g.method}/{g.grasp_id}": g for g in tests}
+    out = []
+    for key in wanted:
+        g = by_key.get(key) or by_key.get(f"ground_truth/ground_truth/{key}")
+        if g is None or g.object_id not in parts:
+            raise ValueError(f"no trial {key!r} to save (give variant/method/grasp_id or a grasp id)")
+        for hand in HANDS:
+            stem = f"{g.variant}-{g.method}-{g.grasp_id}".replace("/", "-")
+            out.append((f"{stem}-{hand}.xml", scene_xml(runner, g, load_parts(parts[g.object_id], base), hand)))
+    return out

@@ -1,0 +1,149 @@
+"""The trial protocol: reject a hand inside the object at the grasp, close the hand from its pre-grasp on the
+weightless object (held in place while the fingers close), count the fingers touching it (the paper's rule),
+then release it and hold against a force along +-x, +-y, +-z (the stricter rule)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+FINGER_NAMES = ("thumb", "index", "middle", "ring", "pinky")
+DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.float64)
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """Durations, forces and thresholds of a trial."""
+
+    close_time: float = 0.3  # s to ramp the actuators from the pre-grasp to closed
+    settle_time: float = 0.1  # s held closed before contacts are read, and again after the object's release
+    hold_time: float = 0.5  # s per direction
+    hold_force_g: float = 1.0  # force along each direction, in object weights (1: gravity turned six ways)
+    max_penetration: float = 0.01  # m of hand inside the object at the start: failure "penetration"
+    min_fingers: int = 2  # the paper's rule: at least two fingers touch
+    max_displacement: float = 0.02  # m the object may move in a hold
+    max_rotation_deg: float = 15.0  # degrees the object may turn in a hold
+    early_exit: bool = True  # skip the holds once the contact rule has failed (they cannot succeed)
+
+
+@dataclass(frozen=True)
+class HandControl:
+    """How a trial drives a hand: the finger joints' pre-grasp angles and the actuator controls at the
+    pre-grasp and fully closed."""
+
+    qpos_index: np.ndarray  # [J] qpos addresses of the finger joints
+    open_qpos: np.ndarray  # [J] their angles at the pre-grasp
+    open_ctrl: np.ndarray  # [nu]
+    closed_ctrl: np.ndarray  # [nu]
+
+
+@dataclass
+class TrialResult:
+    """What a trial measured; failure is "" on success of both rules."""
+
+    contact_success: bool
+    hold_success: bool
+    failure: str  # "" | nan_prediction | penetration | few_contacts | pushed_out | dropped
+    contacts: dict = field(default_factory=dict)  # finger -> touches after closing
+    penetration: float = 0.0  # m, at the start
+    displacement: list = field(default_factory=list)  # m per direction
+    rotation_deg: list = field(default_factory=list)
+    sim_seconds: float = 0.0
+
+    @staticmethod
+    def invalid(failure: str, penetration: float = float("nan")) -> "TrialResult":
+        return TrialResult(False, False, failure, {f: False for f in FINGER_NAMES}, penetration, [], [], 0.0)
+
+
+def geom_owners(model: mujoco.MjModel) -> list[str]:
+    """Per geom: its finger ("palm" or a finger name), "object", or "" (neither)."""
+    out = []
+    for i in range(model.ngeom):
+        name = model.geom(i).name
+        out.append("object" if name.startswith("object") else name.split("_")[0] if name else "")
+    return out
+
+
+def hand_object_contacts(model: mujoco.MjModel, data: mujoco.MjData, owners: list[str]) -> list[tuple[str, float]]:
+    """(hand part, signed distance) of every active contact between the hand and the object."""
+    out = []
+    for c in data.contact[:data.ncon]:
+        a, b = owners[c.geom1], owners[c.geom2]
+        if (a == "object") != (b == "object") and "" not in (a, b):
+            out.append((b if a == "object" else a, float(c.dist)))
+    return out
+
+
+def _rotation_deg(q0: np.ndarray, q1: np.ndarray) -> float:
+    return math.degrees(2 * math.acos(min(1.0, abs(float(q0 @ q1)))))
+
+
+def run_trial(model: mujoco.MjModel, hand: HandControl, p: Protocol, penetration: float | None = None) -> TrialResult:
+    """One trial of the compiled scene (hand fixed, object free at its start, the hand's joints at the grasp's
+    pose when qpos is 0): penetration check at the grasp, then from the pre-grasp close, squeeze and hold.
+
+    penetration, when given, is the hand's measured depth in the object (e.g. of its mesh), used instead of the
+    simulated geoms' deepest contact."""
+    data = mujoco.MjData(model)
+    owners = geom_owners(model)
+    mujoco.mj_forward(model, data)
+    depth = penetration if penetration is not None else max(
+        [0.0] + [-d for _, d in hand_object_contacts(model, data, owners)])
+    if depth > p.max_penetration:
+        return TrialResult.invalid("penetration", depth)
+    data.qpos[hand.qpos_index] = hand.open_qpos
+    obj = _object_dofs(model)
+    pinned = data.qpos[obj[0]].copy()
+    steps = max(1, round(p.close_time / model.opt.timestep))
+    settle = max(1, round(p.settle_time / model.opt.timestep))
+    data.eq_active[model.equality("pin").id] = 1  # the object is held, so the first finger cannot push it away
+    for k in range(steps + settle):
+        data.ctrl[:] = hand.open_ctrl + (hand.closed_ctrl - hand.open_ctrl) * min(1.0, (k + 1) / steps)
+        mujoco.mj_step(model, data)
+    touching = {part for part, dist in hand_object_contacts(model, data, owners) if dist < 1e-3}
+    contacts = {f: f in touching for f in FINGER_NAMES}
+    contact_ok = sum(contacts.values()) >= p.min_fingers
+    result = TrialResult(contact_ok, False, "", contacts, depth, [], [], float(data.time))
+    if not contact_ok and p.early_exit:
+        result.failure = "few_contacts"
+        return result
+    data.eq_active[model.equality("pin").id] = 0
+    mujoco.mj_step(model, data, nstep=settle)  # released: it settles between the fingers, or is pushed out
+    if np.linalg.norm(data.qpos[obj[0]][:3] - pinned[:3]) > p.max_displacement:
+        result.failure = "pushed_out"
+        return result
+    _hold(model, data, p, result)
+    if not contact_ok:
+        result.hold_success, result.failure = False, "few_contacts"
+    return result
+
+
+def _object_dofs(model: mujoco.MjModel) -> tuple[slice, slice]:
+    """qpos and qvel slices of the object's free joint."""
+    joint = model.body_jntadr[model.body("object").id]
+    q, v = model.jnt_qposadr[joint], model.jnt_dofadr[joint]
+    return slice(q, q + 7), slice(v, v + 6)
+
+
+def _hold(model: mujoco.MjModel, data: mujoco.MjData, p: Protocol, result: TrialResult) -> None:
+    body = model.body("object").id
+    qadr = model.jnt_qposadr[model.body_jntadr[body]]
+    start = mujoco.MjData(model)
+    mujoco.mj_copyData(start, model, data)
+    force = p.hold_force_g * 9.81 * float(model.body_subtreemass[body])
+    steps = max(1, round(p.hold_time / model.opt.timestep))
+    pos0, quat0 = data.qpos[qadr:qadr + 3].copy(), data.qpos[qadr + 3:qadr + 7].copy()
+    for direction in DIRECTIONS:
+        mujoco.mj_copyData(data, model, start)
+        data.xfrc_applied[body, :3] = force * direction
+        mujoco.mj_step(model, data, nstep=steps)
+        result.displacement.append(float(np.linalg.norm(data.qpos[qadr:qadr + 3] - pos0)))
+        result.rotation_deg.append(_rotation_deg(quat0, data.qpos[qadr + 3:qadr + 7]))
+        result.sim_seconds += steps * model.opt.timestep
+    result.hold_success = (max(result.displacement) < p.max_displacement and
+                           max(result.rotation_deg) < p.max_rotation_deg)
+    if not result.hold_success:
+        result.failure = "dropped"

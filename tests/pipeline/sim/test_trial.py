@@ -1,0 +1,37 @@
+import dataclasses
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from pipeline.sim.capsule_hand import palm_normal
+from pipeline.sim.dataset import TrialRunner, ground_truth
+from pipeline.sim.scene import Physics
+from pipeline.sim.trial import Protocol
+
+
+def _rates(runner, grasps, parts, depth):
+    results = [runner.trial(g, parts, depth) for g in grasps]
+    return np.mean([r.contact_success for r in results]), np.mean([r.hold_success for r in results]), results
+
+
+def test_ground_truth_grasps_hold_and_perturbed_ones_do_not(box_grasps, open_hand):
+    _, t, parts, depth = box_grasps
+    runner = TrialRunner(open_hand, Physics(), Protocol())
+    grasps = ground_truth(t.grasps)
+    contact, hold, _ = _rates(runner, grasps, parts, depth)
+    assert len(grasps) == 4 and contact >= 0.75 and hold >= 0.75
+    into = [dataclasses.replace(g, hand_trans=g.hand_trans + 0.02 * palm_normal(runner.posed(g)[0], runner.side))
+            for g in grasps]  # 2 cm along the palm's normal, into the object
+    turn = Rotation.from_euler("y", 90, degrees=True)
+    turned = [dataclasses.replace(g, hand_rot=(Rotation.from_rotvec(g.hand_rot) * turn).as_rotvec()) for g in grasps]
+    _, into_hold, into_results = _rates(runner, into, parts, depth)
+    turned_contact, turned_hold, _ = _rates(runner, turned, parts, depth)
+    assert into_hold <= hold - 0.5 and "penetration" in [r.failure for r in into_results]
+    assert turned_contact <= 0.25 and turned_hold == 0
+
+
+def test_a_nan_prediction_is_a_failed_trial(box_grasps, open_hand):
+    _, t, parts, depth = box_grasps
+    g = dataclasses.replace(ground_truth(t.grasps)[0], hand_trans=np.array([np.nan, 0, 0]))
+    r = TrialRunner(open_hand, Physics(), Protocol()).trial(g, parts, depth)
+    assert r.failure == "nan_prediction" and not r.contact_success and not r.hold_success
