@@ -9,6 +9,7 @@ stages:
       - pipeline/grasp
       - pipeline/hand
       - pipeline/ingest
+      - pipeline/sim
       - pipeline/camera.py
       - pipeline/preview.py
       - pipeline/tables.py

@@ -14,6 +14,7 @@ synthesize:
   attempts: 5                   # grasp attempts per object, each from its own approach direction
   retries: 7                    # a failed attempt is retried from other directions this many times
   steps: 200                    # optimiser steps per grasp
+  simulated_check: hold         # keep only grasps the MANO-capsule hand passes in MuJoCo: hold | contact | none
 ingest:
   graspxl_root: data/embedded   # GraspXL-layout root; empty: $GRASPLAT_GRASPXL_ROOT
   graspxl_convention: original  # original (trans = MANO translation, pose minus hands_mean) | tabletop

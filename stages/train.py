@@ -10,7 +10,8 @@ from pathlib import Path
 from pipeline import atomic, tables
 from pipeline.hand import HandLayer
 from pipeline.model.data import load_grasp_views
-from pipeline.model.experiment import build_model, cached_inputs, examples_from_tables, load_models, split_examples
+from pipeline.model.experiment import (build_model, cached_inputs, examples_from_tables, load_models, mean_grasp,
+                                       split_examples)
 from pipeline.model.losses import WEIGHTS
 from pipeline.model.train import TrainSettings, save_torch, train
 from stages._cli import backbone_files, hand_from_params, stage_params
@@ -50,7 +51,8 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit("train failed: no grasp of a training-split object has an input view")
     dinov2, dvt = backbone_files(p)
     try:
-        model, choice = build_model(e, split.train, dinov2, int(p["stride"]), seed=int(p["seed"]), denoiser=dvt)
+        model, choice = build_model(e, split.train, dinov2, int(p["stride"]), seed=int(p["seed"]), denoiser=dvt,
+                                    start=mean_grasp(e, split.train, HandLayer(asset), 1))
     except ValueError as exc:
         raise SystemExit(f"train failed: {exc}") from None
     inputs = cached_inputs(model, e.images, choice.frozen)[split.train]

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import logging
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -137,8 +139,12 @@ def _grasp_one(model: GraspModel, obj: GraspObject, folder: Path, settings: Synt
 
 
 def synthesize_dataset(root: Path, model: GraspModel, settings: SynthSettings, base: Path, rejects: Rejects,
-                       sheet_dir: Path | None = None, dataset: str = "mano_dataset_1"):
-    """Grasp every object under root/object_dataset, writing its sequences; returns the grasp_tries table."""
+                       sheet_dir: Path | None = None, dataset: str = "mano_dataset_1",
+                       validator: Callable[[GraspObject], Callable[[Try], str | None]] | None = None):
+    """Grasp every object under root/object_dataset, writing its sequences; returns the grasp_tries table.
+
+    validator(object), when given, checks each geometrically passing try of that object (e.g. a simulated
+    trial); a try it refuses counts as failed and is retried."""
     entries, problems = graspxl.find_objects(root)
     for item, path, reason in problems:
         rejects.add("object", item, display_path(path, base), reason)
@@ -150,7 +156,8 @@ def synthesize_dataset(root: Path, model: GraspModel, settings: SynthSettings, b
             rejects.add("object", e.object_id, display_path(e.mesh_path, base), str(exc))
             continue
         folder = Path(root) / dataset / e.size_class / e.object_id
-        obj_rows, problem = _grasp_one(model, obj, folder, settings, base, sheet_dir)
+        checked = dataclasses.replace(settings, validate=validator(obj)) if validator is not None else settings
+        obj_rows, problem = _grasp_one(model, obj, folder, checked, base, sheet_dir)
         rows += obj_rows
         if problem:
             rejects.add("object", e.object_id, display_path(e.mesh_path, base), problem)

@@ -47,13 +47,17 @@ def split_examples(e: Examples, grasps: pa.Table, zeroshot_family: str) -> Split
 
 
 def build_model(e: Examples, train: list[int], checkpoint: str | None, stride: int,
-                head: HeadConfig = HeadConfig(), seed: int = 0,
-                denoiser: str | None = None) -> tuple[GraspRegressor, BackboneChoice]:
-    """The regressor, initialised from seed, with translation statistics of the training examples."""
+                head: HeadConfig = HeadConfig(), seed: int = 0, denoiser: str | None = None,
+                start: Prediction | None = None) -> tuple[GraspRegressor, BackboneChoice]:
+    """The regressor, initialised from seed, with translation statistics of the training examples; with
+    start (one grasp, e.g. mean_grasp's), its untrained head outputs that grasp's rotations."""
     torch.manual_seed(seed)
     backbone, choice = build_backbone(checkpoint, stride, denoiser)
     t = e.transl[train]
-    return GraspRegressor(backbone, head, t.mean(0), t.std(0).clamp_min(1e-4)), choice
+    model = GraspRegressor(backbone, head, t.mean(0), t.std(0).clamp_min(1e-4))
+    if start is not None:
+        model.head.start_at(torch.cat([start.wrist_rot[:1], start.joint_rots[0]]))
+    return model, choice
 
 
 @torch.no_grad()

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
+from pipeline.hand.rotations import matrix_to_rotation_6d
+
 JOINTS = 21
 
 
@@ -77,6 +79,12 @@ class GraspHead(nn.Module):
         with torch.no_grad():  # start at the identity rotation: 6D (1, 0, 0, 0, 1, 0)
             self.mlp[-1].weight.mul_(0.01)
             self.mlp[-1].bias.copy_(torch.cat([torch.tensor([1.0, 0, 0, 0, 1, 0]).repeat(16), torch.zeros(3)]))
+
+    @torch.no_grad()
+    def start_at(self, rotations: Tensor) -> None:  # [16, 3, 3] wrist, then the 15 joints
+        """Make the untrained head output these rotations (e.g. the training set's mean grasp) and the mean
+        translation, as HMR starts from the mean body: training then learns residuals from there."""
+        self.mlp[-1].bias.copy_(torch.cat([matrix_to_rotation_6d(rotations).reshape(-1), torch.zeros(3)]))
 
     def forward(self, feats: Tensor) -> HeadOutput:
         b, h, w, _ = feats.shape

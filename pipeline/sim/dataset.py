@@ -8,13 +8,13 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import open3d as o3d
 import pyarrow as pa
 import torch
 import trimesh
 
 from pipeline import tables
 from pipeline.executor import map_ordered
+from pipeline.grasp.surface import ObjectSurface
 from pipeline.hand import HandLayer
 from pipeline.hand.asset import HandAsset
 from pipeline.hand.rotations import axis_angle_to_matrix, matrix_to_axis_angle
@@ -76,20 +76,15 @@ def from_predictions(predictions: pa.Table, grasps: pa.Table, views: pa.Table, m
 
 
 class MeshDepth:
-    """How deep points go inside a closed object mesh (open3d's signed distance; ~15x trimesh's here)."""
+    """How deep points go inside a closed object mesh (the grasp optimiser's open3d surface queries)."""
 
     def __init__(self, mesh: trimesh.Trimesh) -> None:
-        self.scene = None
-        if mesh.is_watertight:
-            self.scene = o3d.t.geometry.RaycastingScene()
-            self.scene.add_triangles(o3d.core.Tensor(np.asarray(mesh.vertices, np.float32)),
-                                     o3d.core.Tensor(np.asarray(mesh.faces, np.uint32)))
+        self.surface = ObjectSurface(mesh.vertices, mesh.faces) if mesh.is_watertight else None
 
     def __call__(self, points: np.ndarray) -> float | None:  # [V, 3] -> m, None when the mesh is not closed
-        if self.scene is None:
+        if self.surface is None:
             return None
-        signed = self.scene.compute_signed_distance(o3d.core.Tensor(np.asarray(points, np.float32))).numpy()
-        return float(max(0.0, -signed.min()))
+        return float(max(0.0, -self.surface.query(np.asarray(points, np.float64))[0].min()))
 
 
 class TrialRunner:

@@ -68,3 +68,14 @@ def test_mano_loss_terms_weights_and_alpha_endpoints():
     assert no_pose["transl"] == 0
     assert alpha_schedule(0, 10) == 1.0 and abs(alpha_schedule(10, 10)) < 1e-12 and alpha_schedule(5, 10) == 0.5
     assert alpha_schedule(4, 10, warmup=4) == 1.0 and alpha_schedule(7, 10, warmup=4) == 0.5
+
+
+def test_an_untrained_head_starts_at_the_given_grasp():
+    g = torch.Generator().manual_seed(0)
+    start = axis_angle_to_matrix(torch.randn(16, 3, generator=g))
+    head = GraspHead(64)
+    head.start_at(start)
+    out = head(torch.randn(2, 4, 4, 64, generator=g))
+    got = rotation_6d_to_matrix(torch.cat([out.wrist_6d[:, None], out.joints_6d], 1))
+    angle = torch.arccos(((got.transpose(-1, -2) @ start).diagonal(dim1=-2, dim2=-1).sum(-1) - 1).clamp(-2, 2) / 2)
+    assert angle.max() < 0.1 and out.transl_norm.abs().max() < 0.1
