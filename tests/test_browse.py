@@ -19,6 +19,8 @@ def table_dir(tmp_path_factory, graspxl_example, open_hand):
         tables.write_table(getattr(result, name), root / "data" / "tables" / f"{name}.parquet")
     empty = tables.build_table(tables.PREDICTIONS, tables.rows_to_columns(tables.PREDICTIONS, []))
     tables.write_table(empty, root / "data" / "predictions" / "full.parquet")
+    trials = tables.build_table(tables.TRIALS, tables.rows_to_columns(tables.TRIALS, []))
+    tables.write_table(trials, root / "data" / "trials" / "trials.parquet")
     return root
 
 

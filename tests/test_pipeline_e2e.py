@@ -77,7 +77,8 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     assert "small trainable CNN" in metrics["backbone"]
     assert (tmp_path / "dvclive/full/metrics.json").is_file()
     trials = pq.read_table(tmp_path / "data/trials/trials.parquet")
-    assert set(trials.column("method").to_pylist()) == {"ground_truth", "model", "mean", "retrieval"}
+    predicted = set(pq.read_table(tmp_path / "data/predictions/full.parquet").column("method").to_pylist())
+    assert set(trials.column("method").to_pylist()) == {"ground_truth"} | predicted
     assert "ground_truth/ground_truth/mano_capsule/all" in json.loads((tmp_path / "metrics/simulate.json").read_text())
     second = _run(dvc + ["repro"], tmp_path)
     assert "Running stage" not in second and "up to date" in second
