@@ -38,7 +38,7 @@ class SoftHandSettings:
     tendon_force: float = 30.0  # N at full synergy (each flexion joint's coefficient is its moment arm)
     moment_arm: float = 0.015  # m
     tilt_deg: float = 5.0
-    max_withdraw: float = 0.03  # m the open hand may be moved back along its palm normal to clear the object
+    max_withdraw: float = 0.04  # m the open hand may be moved back along its palm normal to clear the object
 
 
 def _chain(root, name: str, base: np.ndarray, direction: np.ndarray, lengths, axis: np.ndarray, p: Physics,
