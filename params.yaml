@@ -112,6 +112,10 @@ simulate:
   solver: newton                # newton | cg | pgs
   cone: elliptic                # elliptic | pyramidal
   friction: 1.5                 # sliding friction of hand and object (MuJoCo combines by max)
+  torsional_friction: 0.05      # m; resists turning about a contact's normal (condim 4)
+  condim: 4                     # contact dimensions: 3 sliding only, 4 adds torsional, 6 rolling
+  impratio: 10.0                # friction-to-normal impedance ratio (above 1: less slip)
+  contact_timeconst: 0.01       # s, MuJoCo solref time constant of every contact and of the pin (>= 2 timesteps)
   density: 400.0                # kg/m^3 of every object
   finger_kp: 5.0                # N m / rad of the MANO-capsule hand's finger servos
   open_angle: 0.15              # rad each finger joint starts opened from the grasp (the pre-grasp)

@@ -18,6 +18,8 @@ log = logging.getLogger("grasplat.simulate")
 
 def settings_from(p: dict) -> tuple[Physics, Protocol]:
     physics = Physics(timestep=float(p["timestep"]), solver=p["solver"], cone=p["cone"], friction=float(p["friction"]),
+                      torsional_friction=float(p["torsional_friction"]), condim=int(p["condim"]),
+                      impratio=float(p["impratio"]), contact_timeconst=float(p["contact_timeconst"]),
                       density=float(p["density"]), kp=float(p["finger_kp"]), open_angle=float(p["open_angle"]),
                       squeeze=float(p["squeeze"]))
     protocol = Protocol(hold_time=float(p["hold_time"]), hold_force_g=float(p["hold_force_g"]),
@@ -55,7 +57,9 @@ def main(argv: list[str] | None = None) -> None:
         scenes = saved_scenes(p["save_mjcf"], tests, objects, collision, asset, physics, protocol, base)
     except ValueError as exc:
         raise SystemExit(f"simulate failed: {exc}") from None
-    for name, xml in scenes:
+    for name, xml, files in scenes:
+        for rel, data in files.items():
+            atomic.write_bytes(Path(p["out_dir"]) / "mjcf" / rel, data)
         atomic.write_text(Path(p["out_dir"]) / "mjcf" / name, xml)
         log.info("scene for the viewer: python -m mujoco.viewer --mjcf=%s", Path(p["out_dir"]) / "mjcf" / name)
     result = accuracy(trials)

@@ -3,6 +3,7 @@ trials of one object's grasps with each hand model, as trials-table rows."""
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -213,27 +214,56 @@ def accuracy(trials: pa.Table) -> dict:
                   "hold_rate": sum(r["hold_success"] for r in rows) / len(rows)} for key, rows in sorted(out.items())}
 
 
-def scene_xml(runner: TrialRunner, g: GraspToTest, parts: list, hand: str) -> str:
-    """The MJCF of g's trial scene with hand (at the grasp, before the trial opens the fingers), for
-    `python -m mujoco.viewer --mjcf=FILE`."""
+def _add_visual(spec: mujoco.MjSpec, mesh: trimesh.Trimesh, folder: Path) -> dict[str, bytes]:
+    """The object's textured mesh as a geom that only shows (no collisions), its files written to folder and
+    returned by name."""
+    text, extra = trimesh.exchange.obj.export_obj(mesh, include_texture=True, return_texture=True,
+                                                  mtl_name="visual.mtl")
+    files = {"visual.obj": text.encode(), **extra}
+    for name, data in files.items():
+        (folder / name).write_bytes(data)
+    spec.add_mesh(name="visual", file="visual.obj")
+    material = spec.add_material(name="visual")
+    textures = [name for name in files if name.lower().endswith(".png")]
+    if textures:
+        spec.add_texture(name="visual", type=mujoco.mjtTexture.mjTEXTURE_2D, file=textures[0])
+        material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "visual"
+    spec.body("object").add_geom(name="visual", type=mujoco.mjtGeom.mjGEOM_MESH, meshname="visual",
+                                 material="visual", contype=0, conaffinity=0, group=1)
+    return files
+
+
+def scene_xml(runner: TrialRunner, g: GraspToTest, parts: list, hand: str, visual: trimesh.Trimesh,
+              assets: str) -> tuple[str, dict[str, bytes]]:
+    """The MJCF of g's trial scene with hand (at the grasp, before the trial opens the fingers) and the object's
+    textured mesh, for `python -m mujoco.viewer --mjcf=FILE`; the files it needs, to be written to the folder
+    assets beside it."""
     spec = runner.softhand_placed(g, parts)[0] if hand == "softhand" else runner.capsule_scene(g, parts)
-    spec.compile()
-    return spec.to_xml()
+    with tempfile.TemporaryDirectory() as tmp:  # MuJoCo reads the files to compile the scene
+        spec.meshdir = spec.texturedir = tmp
+        files = _add_visual(spec, visual, Path(tmp))
+        spec.compile()
+        xml = spec.to_xml()
+    return xml.replace(f'meshdir="{tmp}"', f'meshdir="{assets}"').replace(f'texturedir="{tmp}"',
+                                                                         f'texturedir="{assets}"'), files
 
 
 def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table, collision: pa.Table,
                  asset: HandAsset, physics: Physics, protocol: Protocol, base: Path) -> list[tuple[str, str]]:
-    """(file name, MJCF) of each wanted trial, named "variant/method/grasp_id" or a bare grasp id (its
-    ground-truth grasp), with every hand."""
+    """(file name, MJCF, {relative path: bytes} of the files it references) of each wanted trial, named
+    "variant/method/grasp_id" or a bare grasp id (its ground-truth grasp), with every hand."""
     runner = TrialRunner(asset, physics, protocol)
     parts = {r["object_id"]: r for r in collision.to_pylist()}
+    rows = {r["object_id"]: r for r in objects.to_pylist()}
     by_key = {f"{g.variant}/{g.method}/{g.grasp_id}": g for g in tests}
     out = []
     for key in wanted:
         g = by_key.get(key) or by_key.get(f"ground_truth/ground_truth/{key}")
         if g is None or g.object_id not in parts:
             raise ValueError(f"no trial {key!r} to save (give variant/method/grasp_id or a grasp id)")
+        visual = meshes.load_object_mesh(rows[g.object_id], base)
         for hand in HANDS:
-            stem = f"{g.variant}-{g.method}-{g.grasp_id}".replace("/", "-")
-            out.append((f"{stem}-{hand}.xml", scene_xml(runner, g, load_parts(parts[g.object_id], base), hand)))
+            stem = f"{g.variant}-{g.method}-{g.grasp_id}-{hand}".replace("/", "-")
+            xml, files = scene_xml(runner, g, load_parts(parts[g.object_id], base), hand, visual, f"{stem}_files")
+            out.append((f"{stem}.xml", xml, {f"{stem}_files/{name}": data for name, data in files.items()}))
     return out

@@ -1,10 +1,13 @@
 import dataclasses
+from pathlib import Path
 
+import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from pipeline.sim.capsule_hand import palm_normal
-from pipeline.sim.dataset import TrialRunner, ground_truth
+from pipeline.ingest import meshes
+from pipeline.sim.dataset import TrialRunner, ground_truth, scene_xml
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 
@@ -35,3 +38,17 @@ def test_a_nan_prediction_is_a_failed_trial(box_grasps, open_hand):
     g = dataclasses.replace(ground_truth(t.grasps)[0], hand_trans=np.array([np.nan, 0, 0]))
     r = TrialRunner(open_hand, Physics(), Protocol()).trial(g, parts, depth)
     assert r.failure == "nan_prediction" and not r.contact_success and not r.hold_success
+
+
+def test_a_saved_scene_loads_in_mujoco_with_the_textured_mesh(box_grasps, open_hand, tmp_path):
+    root, t, parts, _ = box_grasps
+    visual = meshes.load_object_mesh(t.objects.to_pylist()[0], Path(root))
+    runner = TrialRunner(open_hand, Physics(), Protocol())
+    for hand in ("mano_capsule", "softhand"):
+        xml, files = scene_xml(runner, ground_truth(t.grasps)[0], parts, hand, visual, f"{hand}_files")
+        for name, data in files.items():
+            (tmp_path / f"{hand}_files").mkdir(exist_ok=True)
+            (tmp_path / f"{hand}_files" / name).write_bytes(data)
+        (tmp_path / f"{hand}.xml").write_text(xml)
+        model = mujoco.MjModel.from_xml_path(str(tmp_path / f"{hand}.xml"))
+        assert model.ntex == 1 and model.geom("visual").contype == 0
