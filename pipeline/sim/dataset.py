@@ -25,8 +25,7 @@ from pipeline.sim.capsule_hand import capsule_hand, palm_side
 from pipeline.sim.collision import read_parts
 from pipeline.sim.softhand import SoftHandSettings, add_softhand, softhand_control, softhand_pose
 from pipeline.sim.scene import Physics, add_capsule_hand, add_object, capsule_control, new_spec
-from pipeline.sim.trial import (DIRECTIONS, FINGER_NAMES, Protocol, TrialResult, geom_owners, hand_object_contacts,
-                                 run_trial)
+from pipeline.sim.trial import DIRECTIONS, FINGER_NAMES, Protocol, TrialResult, deepest_contact, geom_owners, run_trial
 
 
 HANDS = ("mano_capsule", "softhand")
@@ -108,17 +107,19 @@ class TrialRunner:
             out = self.layer(t(g.hand_rot), t(g.hand_pose), t(g.betas), t(g.hand_trans))
         return out.joints21[0].double().numpy(), out.vertices[0].double().numpy()
 
-    def capsule_scene(self, g: GraspToTest, parts: list) -> mujoco.MjSpec:
-        joints, verts = self.posed(g)
+    def capsule_scene(self, g: GraspToTest, parts: list, posed: tuple | None = None) -> mujoco.MjSpec:
+        """The MANO-capsule hand at g (posed: self.posed(g) when already computed) with the object."""
+        joints, verts = posed if posed is not None else self.posed(g)
         bones, hinges = capsule_hand(joints, verts, self.owner, self.side)
         spec = new_spec(self.physics)
         add_capsule_hand(spec, bones, hinges, self.physics)
         add_object(spec, parts, self.physics)
         return spec
 
-    def softhand_scene(self, g: GraspToTest, parts: list, withdraw: float = 0.0) -> mujoco.MjSpec:
-        """The SoftHand at g's wrist frame, moved withdraw metres back along its palm's normal."""
-        position, rotation = softhand_pose(self.posed(g)[0], self.side, self.softhand.tilt_deg)
+    def softhand_scene(self, position: np.ndarray, rotation: np.ndarray, parts: list,
+                       withdraw: float = 0.0) -> mujoco.MjSpec:
+        """The SoftHand at its palm frame (position [3], rotation [3, 3]), moved withdraw metres back along its
+        palm's normal, with the object."""
         spec = new_spec(self.physics)
         add_softhand(spec, position - withdraw * rotation[:, 1], rotation, self.physics, self.softhand)
         add_object(spec, parts, self.physics)
@@ -128,14 +129,14 @@ class TrialRunner:
         """The SoftHand's scene, withdrawn along its palm's normal (5 mm steps, up to softhand.max_withdraw) until
         the open hand is no deeper in the object than the protocol allows: it is larger than MANO's hand and its
         straight open fingers can cut through an object that MANO's curled ones wrap around."""
+        position, rotation = softhand_pose(self.posed(g)[0], self.side, self.softhand.tilt_deg)
         steps = int(round(self.softhand.max_withdraw / 0.005))
         for k in range(steps + 1):
-            spec = self.softhand_scene(g, parts, 0.005 * k)
+            spec = self.softhand_scene(position, rotation, parts, 0.005 * k)
             model = spec.compile()
             data = mujoco.MjData(model)
             mujoco.mj_forward(model, data)
-            depth = max([0.0] + [-d for _, d in hand_object_contacts(model, data, geom_owners(model))])
-            if depth <= self.protocol.max_penetration:
+            if deepest_contact(model, data, geom_owners(model)) <= self.protocol.max_penetration:
                 break
         return spec, model
 
@@ -149,8 +150,9 @@ class TrialRunner:
         if hand == "softhand":
             model = self.softhand_placed(g, parts)[1]
             return run_trial(model, softhand_control(model), self.protocol)
-        model = self.capsule_scene(g, parts).compile()
-        return run_trial(model, capsule_control(model, self.physics), self.protocol, depth_of(self.posed(g)[1]))
+        posed = self.posed(g)
+        model = self.capsule_scene(g, parts, posed).compile()
+        return run_trial(model, capsule_control(model, self.physics), self.protocol, depth_of(posed[1]))
 
 
 def trial_row(g: GraspToTest, hand: str, r: TrialResult) -> dict:

@@ -77,6 +77,11 @@ def hand_object_contacts(model: mujoco.MjModel, data: mujoco.MjData, owners: lis
     return out
 
 
+def deepest_contact(model: mujoco.MjModel, data: mujoco.MjData, owners: list[str]) -> float:
+    """How deep (m) the hand's geoms are in the object's, 0 when apart."""
+    return max([0.0] + [-d for _, d in hand_object_contacts(model, data, owners)])
+
+
 def _rotation_deg(q0: np.ndarray, q1: np.ndarray) -> float:
     return math.degrees(2 * math.acos(min(1.0, abs(float(q0 @ q1)))))
 
@@ -90,8 +95,7 @@ def run_trial(model: mujoco.MjModel, hand: HandControl, p: Protocol, penetration
     data = mujoco.MjData(model)
     owners = geom_owners(model)
     mujoco.mj_forward(model, data)
-    depth = penetration if penetration is not None else max(
-        [0.0] + [-d for _, d in hand_object_contacts(model, data, owners)])
+    depth = penetration if penetration is not None else deepest_contact(model, data, owners)
     if depth > p.max_penetration:
         return TrialResult.invalid("penetration", depth)
     data.qpos[hand.qpos_index] = hand.open_qpos
@@ -130,7 +134,7 @@ def _object_dofs(model: mujoco.MjModel) -> tuple[slice, slice]:
 
 def _hold(model: mujoco.MjModel, data: mujoco.MjData, p: Protocol, result: TrialResult) -> None:
     body = model.body("object").id
-    qadr = model.jnt_qposadr[model.body_jntadr[body]]
+    qadr = _object_dofs(model)[0].start
     start = mujoco.MjData(model)
     mujoco.mj_copyData(start, model, data)
     force = p.hold_force_g * 9.81 * float(model.body_subtreemass[body])
