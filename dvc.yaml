@@ -40,42 +40,73 @@ stages:
     outs:
       - ${ingest.out_dir}
   render:
-    cmd: python -m stages.render
+    foreach: ${shards.ids}  # a handful of shards, never one stage per object
+    do:
+      cmd: python -m stages.render render.shard=${item} render.out_dir=${shards.dir}/render/shard-${item}
+      deps:
+        - stages/render.py
+        - stages/_cli.py
+        - pipeline/render
+        - pipeline/hand
+        - pipeline/ingest
+        - pipeline/camera.py
+        - pipeline/executor.py
+        - pipeline/shards.py
+        - pipeline/preview.py
+        - pipeline/tables.py
+        - pipeline/atomic.py
+        - ${ingest.out_dir}
+        - ${synthesize.out_dir}
+      params:
+        - hand
+        - render
+        - shards.count
+      outs:
+        - ${shards.dir}/render/shard-${item}
+  render_merge:
+    cmd: python -m stages.shards render
     deps:
-      - stages/render.py
-      - stages/_cli.py
-      - pipeline/render
-      - pipeline/hand
-      - pipeline/ingest
-      - pipeline/camera.py
-      - pipeline/executor.py
-      - pipeline/preview.py
+      - stages/shards.py
+      - pipeline/shards.py
       - pipeline/tables.py
-      - pipeline/atomic.py
-      - ${ingest.out_dir}
-      - ${synthesize.out_dir}
+      - ${shards.dir}/render
     params:
-      - hand
-      - render
+      - shards
     outs:
       - ${render.out_dir}
   fit_objects:
-    cmd: python -m stages.fit_objects
+    foreach: ${shards.ids}
+    do:
+      cmd: python -m stages.fit_objects fit_objects.shard=${item} fit_objects.out_dir=${shards.dir}/fit_objects/shard-${item}
+      deps:
+        - stages/fit_objects.py
+        - stages/_cli.py
+        - pipeline/splat
+        - pipeline/ingest
+        - pipeline/render/images.py
+        - pipeline/executor.py
+        - pipeline/shards.py
+        - pipeline/preview.py
+        - pipeline/tables.py
+        - pipeline/atomic.py
+        - pipeline/params.py
+        - ${ingest.out_dir}
+        - ${render.out_dir}
+        - ${shards.dir}/render
+      params:
+        - fit_objects
+        - shards.count
+      outs:
+        - ${shards.dir}/fit_objects/shard-${item}
+  fit_objects_merge:
+    cmd: python -m stages.shards fit_objects
     deps:
-      - stages/fit_objects.py
-      - stages/_cli.py
-      - pipeline/splat
-      - pipeline/ingest
-      - pipeline/render/images.py
-      - pipeline/executor.py
-      - pipeline/preview.py
+      - stages/shards.py
+      - pipeline/shards.py
       - pipeline/tables.py
-      - pipeline/atomic.py
-      - pipeline/params.py
-      - ${ingest.out_dir}
-      - ${render.out_dir}
+      - ${shards.dir}/fit_objects
     params:
-      - fit_objects
+      - shards
     outs:
       - ${fit_objects.out_dir}
   fit_hand:
@@ -94,6 +125,7 @@ stages:
       - ${ingest.out_dir}
       - ${render.out_dir}
       - ${fit_objects.out_dir}
+      - ${shards.dir}
     params:
       - hand
       - fit_hand
@@ -107,6 +139,7 @@ stages:
       - pipeline/sim/collision.py
       - pipeline/ingest
       - ${ingest.out_dir}
+      - ${synthesize.report_dir}
     params:
       - collision
     outs:
@@ -132,6 +165,7 @@ stages:
         - ${ingest.out_dir}
         - ${render.out_dir}
         - ${fit_objects.out_dir}
+        - ${shards.dir}
         - ${fit_hand.out_dir}
       params:
         - hand
@@ -155,6 +189,7 @@ stages:
         - pipeline/model
         - ${ingest.out_dir}
         - ${render.out_dir}
+        - ${shards.dir}/render
         - ${train.models_dir}/${item}
       params:
         - hand
@@ -185,3 +220,29 @@ stages:
     metrics:
       - ${simulate.metrics_file}:
           cache: false
+  report:
+    cmd: python -m stages.report
+    deps:
+      - stages/report.py
+      - stages/simulate.py
+      - stages/_cli.py
+      - pipeline/report
+      - pipeline/sim
+      - pipeline/handsplat
+      - pipeline/splat
+      - pipeline/hand
+      - ${synthesize.report_dir}
+      - ${ingest.out_dir}
+      - ${render.out_dir}
+      - ${fit_objects.out_dir}
+      - ${shards.dir}
+      - ${fit_hand.out_dir}
+      - ${collision.out_dir}
+      - ${evaluate.predictions_dir}
+      - ${evaluate.metrics_dir}
+      - ${train.live_dir}
+      - ${simulate.out_dir}
+    params:
+      - report
+    outs:
+      - ${report.out_file}

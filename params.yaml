@@ -1,3 +1,11 @@
+compute:                        # where per-object work runs; no stage depends on it, so switching reruns nothing
+  backend: local                # local: each stage's `workers` processes | ray: one Ray task per object
+  ray_address: ""               # Ray cluster address; empty: $RAY_ADDRESS, else a local Ray instance (backend ray)
+  gpus_per_task: 0              # GPUs per Ray task of work that uses one (fit_objects; render under EGL)
+shards:                         # render and fit_objects run as a DVC foreach over shards (render@0, ...)
+  count: 1                      # objects split by a stable hash of their id; raise for large runs (8-64)
+  ids: [0]                      # 0 .. count-1: the DVC stages (keep in step with count)
+  dir: data/shards              # <stage>/shard-<k>/ holds each shard's files; out_dir gets the merged tables
 # One group per stage. Override with `dvc exp run -S ingest.ycb_root=/data/ycb` or
 # `python -m stages.ingest ingest.ycb_root=/data/ycb`. See README for every key.
 hand:
@@ -15,6 +23,7 @@ synthesize:
   retries: 7                    # a failed attempt is retried from other directions this many times
   steps: 200                    # optimiser steps per grasp
   simulated_check: hold         # keep only grasps the MANO-capsule hand passes in MuJoCo: hold | contact | none
+  workers: 2                    # local worker processes (one torch thread each); 1 grasps in-process
 ingest:
   graspxl_root: data/embedded   # GraspXL-layout root; empty: $GRASPLAT_GRASPXL_ROOT
   graspxl_convention: original  # original (trans = MANO translation, pose minus hands_mean) | tabletop
@@ -36,6 +45,7 @@ render:
   hand_poses: 12                # poses of the hand alone (open, grasp poses, synergy samples)
   hand_views: 6                 # views per hand pose
   only: []                      # object ids to render; empty renders all
+  shard: 0                      # which of shards.count this run renders (dvc.yaml sets it per shard)
   workers: 2                    # local worker processes (one llvmpipe thread each); 1 renders in-process
 fit_objects:
   tables_dir: data/tables       # ingest's objects table
@@ -47,6 +57,7 @@ fit_objects:
   backend: auto                 # rasteriser: auto (gsplat on CUDA, else the C++ CPU kernel) | cpu | gsplat | reference
   seed: 0
   only: []                      # object ids to fit; empty fits all
+  shard: 0                      # which of shards.count this run fits (dvc.yaml sets it per shard)
   workers: 2                    # local worker processes (one torch thread each); 1 fits in-process
 fit_hand:
   renders_dir: data/renders     # hand views, hand poses and grasp views
@@ -127,3 +138,7 @@ simulate:
   max_displacement_m: 0.02      # hold rule: the object moves less than this ...
   max_rotation_deg: 15.0        # ... and turns less than this, in every direction
   workers: 2
+report:
+  out_file: data/report/index.html  # one self-contained page: images embedded, plots as inline SVG
+  snapshots: 4                  # MuJoCo trial snapshots (per hand: a ground-truth success, a model failure)
+  backend: auto                 # 3DGS rasteriser of the gallery's grasp renders: auto | cpu | gsplat | reference

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # One-command set-up for grasplat.
-#   bash setup.sh repro   install everything, then run the whole pipeline (dvc repro)
+#   bash setup.sh repro   install everything, then run the whole pipeline (dvc repro) and say where the report is
 #   bash setup.sh test    install everything, then run the full test suite
 #   bash setup.sh         install only
 # As root with apt-get, missing system packages (OSMesa, EGL, GL, g++ for the CPU rasteriser) are installed first.
@@ -49,13 +49,19 @@ make_venv() {
   fi
 }
 
+report_path() {
+  python -c 'from pipeline.params import load_sections; print(load_sections(("report",), [])["report"]["out_file"])'
+}
+
 install_system_packages
 make_venv
 export PATH="$PWD/.venv/bin:$PATH" VIRTUAL_ENV="$PWD/.venv"
 export DVC_NO_ANALYTICS=1
+# `dvc plots show` renders with this template (.dvc/config): Vega inline, nothing loaded from the network.
+python -c 'from pipeline.report.charts import write_dvc_plots_template as w; w(".dvc/plots_template.html")'
 
 case "${1:-}" in
-  repro) dvc repro ;;
+  repro) dvc repro && echo "setup: the report is at $PWD/$(report_path)" ;;
   test) python -m pytest ;;
   "") echo "setup: done; activate with 'source .venv/bin/activate'" ;;
   *) echo "usage: bash setup.sh [repro|test]" >&2; exit 2 ;;

@@ -6,6 +6,8 @@ import argparse
 import logging
 import os
 
+from pipeline import executor
+from pipeline import shards as shards_lib
 from pipeline.hand import HandAsset, load_hand
 from pipeline.params import ParamsError, load_sections
 
@@ -18,9 +20,31 @@ def stage_params(name: str, doc: str, argv: list[str] | None, shared: tuple[str,
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     try:
-        return load_sections((name, *shared), args.overrides)
-    except ParamsError as exc:
+        params = load_sections((name, *shared), args.overrides)
+        executor.configure(_compute(args.overrides))
+    except (ParamsError, ValueError) as exc:
         parser.exit(2, f"error: {exc}\n")
+    return params
+
+
+def _compute(overrides: list[str]) -> executor.Compute:
+    """The `compute` block (backend, Ray address, GPUs per task); a params.yaml without it runs locally."""
+    try:
+        c = load_sections(("compute",), overrides)["compute"]
+    except ParamsError:
+        return executor.Compute()
+    return executor.Compute(backend=str(c.get("backend", "local")), ray_address=str(c.get("ray_address") or ""),
+                            gpus_per_task=float(c.get("gpus_per_task") or 0))
+
+
+def shard_objects(objects: list[str], only: list, shard: int, shards: dict) -> list[str] | None:
+    """The object ids a per-object stage works on: those of its shard (shards: the `shards` section), within
+    only when given; None (every object) for the single shard with no only."""
+    try:
+        ids = shards_lib.objects_of([o for o in objects if not only or o in only], int(shard), int(shards["count"]))
+    except ValueError as exc:
+        raise SystemExit(f"error: {exc}") from None
+    return None if int(shards["count"]) == 1 and not only else ids
 
 
 def hand_from_params(hand: dict) -> HandAsset:

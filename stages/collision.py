@@ -7,14 +7,15 @@ from pathlib import Path
 
 from pipeline import tables
 from pipeline.ingest.dataset import Rejects
-from pipeline.sim.collision import DecompositionSettings, decompose_objects
+from pipeline.sim.collision import CACHE_FOLDER, DecompositionSettings, decompose_objects
 from stages._cli import stage_params
 
 log = logging.getLogger("grasplat.collision")
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = stage_params("collision", __doc__, argv)["collision"]
+    params = stage_params("collision", __doc__, argv, shared=("synthesize",))
+    p = params["collision"]
     out = Path(p["out_dir"])
     try:
         objects = tables.read_table(Path(p["tables_dir"]) / "objects.parquet")
@@ -22,7 +23,9 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"collision failed: missing input {exc} (run the ingest stage first)") from None
     s = DecompositionSettings(convex_ratio=float(p["convex_ratio"]), threshold=float(p["threshold"]),
                               max_parts=int(p["max_parts"]), seed=int(p["seed"]))
-    rows, problems = decompose_objects(objects.to_pylist(), s, out, Path.cwd(), workers=int(p["workers"]))
+    cache = Path(params["synthesize"]["report_dir"]) / CACHE_FOLDER  # the synthesiser's check's decompositions
+    rows, problems = decompose_objects(objects.to_pylist(), s, out, Path.cwd(), workers=int(p["workers"]),
+                                       cache=cache if cache.is_dir() else None)
     rejects = Rejects("collision")
     for problem in problems:
         rejects.add(*problem)

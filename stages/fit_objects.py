@@ -8,13 +8,14 @@ from pathlib import Path
 
 from pipeline import tables
 from pipeline.splat.objects import ObjectFitSettings, fit_objects
-from stages._cli import stage_params
+from stages._cli import shard_objects, stage_params
 
 log = logging.getLogger("grasplat.fit_objects")
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = stage_params("fit_objects", __doc__, argv)["fit_objects"]
+    params = stage_params("fit_objects", __doc__, argv, shared=("shards",))
+    p = params["fit_objects"]
     out = Path(p["out_dir"])
     try:
         objects = tables.read_table(Path(p["tables_dir"]) / "objects.parquet")
@@ -24,8 +25,8 @@ def main(argv: list[str] | None = None) -> None:
     base = ObjectFitSettings()
     fit = dataclasses.replace(base.fit, iterations=int(p["iterations"]), backend=p["backend"], seed=int(p["seed"]))
     settings = dataclasses.replace(base, count=int(p["gaussians"]), sh_degree=int(p["sh_degree"]), fit=fit)
-    splats, rejects = fit_objects(objects, views, settings, out, Path.cwd(), only=list(p["only"]) or None,
-                                  workers=int(p["workers"]))
+    only = shard_objects(objects.column("object_id").to_pylist(), list(p["only"]), p["shard"], params["shards"])
+    splats, rejects = fit_objects(objects, views, settings, out, Path.cwd(), only=only, workers=int(p["workers"]))
     tables.write_table(splats, out / "splats.parquet")
     tables.write_table(rejects, out / "rejects.parquet")
     psnr = splats.column("psnr").to_pylist()

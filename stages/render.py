@@ -8,13 +8,13 @@ from pathlib import Path
 from pipeline import tables
 from pipeline.hand import HandAssetError
 from pipeline.render.dataset import RenderSettings, render_dataset
-from stages._cli import hand_from_params, stage_params
+from stages._cli import hand_from_params, shard_objects, stage_params
 
 log = logging.getLogger("grasplat.render")
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("render", __doc__, argv, shared=("hand",))
+    params = stage_params("render", __doc__, argv, shared=("hand", "shards"))
     p, hand_p = params["render"], params["hand"]
     src, out = Path(p["tables_dir"]), Path(p["out_dir"])
     try:
@@ -27,9 +27,11 @@ def main(argv: list[str] | None = None) -> None:
                               input_views=p["input_views"],
                               hand_poses=p["hand_poses"], hand_views=p["hand_views"],
                               supersample=p["supersample"])
+    only = shard_objects(inputs["objects"].column("object_id").to_pylist(), list(p["only"]), p["shard"],
+                         params["shards"])
     views, poses, rejects = render_dataset(inputs["objects"], inputs["grasps"], inputs["sequences"], hand, settings,
-                                    out, Path.cwd(), only=list(p["only"]) or None,
-                                    workers=int(p["workers"]))
+                                           out, Path.cwd(), only=only, workers=int(p["workers"]),
+                                           with_hand=int(p["shard"]) == 0)
     tables.write_table(views, out / "views.parquet")
     tables.write_table(poses, out / "hand_poses.parquet")
     tables.write_table(rejects, out / "rejects.parquet")

@@ -9,7 +9,8 @@ from pipeline import tables
 from pipeline.grasp.dataset import synthesize_dataset
 from pipeline.grasp.optimize import GraspModel, GraspSettings
 from pipeline.grasp.synthesize import SynthSettings
-from pipeline.sim.validation import trial_validator
+from pipeline.sim.collision import CACHE_FOLDER
+from pipeline.sim.validation import TrialCheck
 from pipeline.hand import HandAssetError
 from pipeline.ingest.dataset import Rejects
 from pipeline.objects.catalog import clear_generated, write_catalog, write_marker
@@ -37,9 +38,9 @@ def main(argv: list[str] | None = None) -> None:
     check = p["simulated_check"]
     if check not in ("none", "contact", "hold"):
         raise SystemExit(f"synthesize failed: simulated_check is none, contact or hold, not {check!r}")
-    validator = trial_validator(hand, rule=check) if check != "none" else None
+    validator = TrialCheck(hand, rule=check, cache=report / CACHE_FOLDER) if check != "none" else None
     tries = synthesize_dataset(out, GraspModel(hand), settings, Path.cwd(), rejects, report / "contact_sheets",
-                               validator=validator)
+                               validator=validator, workers=int(p["workers"]))
     write_marker(out, {"generator": "grasplat synthesize", "mesh_root": str(p["mesh_root"]), "seed": p["seed"],
                        "hand_model": hand.name, "hand_model_sha256": hand.checksum()})
     tables.write_table(tries, report / "grasp_tries.parquet")

@@ -7,13 +7,18 @@ import json
 import logging
 from pathlib import Path
 
+from torch import Tensor
+
 from pipeline import atomic, tables
 from pipeline.hand import HandLayer
-from pipeline.model.data import load_grasp_views
+from pipeline.model.data import Examples, GraspViews, load_grasp_views
+from pipeline.model.distributed import World, close_world, init_world
 from pipeline.model.experiment import (build_model, cached_inputs, examples_from_tables, load_models, mean_grasp,
                                        split_examples)
 from pipeline.model.losses import WEIGHTS
+from pipeline.model.regressor import GraspRegressor
 from pipeline.model.train import TrainSettings, save_torch, train
+from pipeline.splat.gaussians import Gaussians
 from stages._cli import backbone_files, hand_from_params, stage_params
 
 log = logging.getLogger("grasplat.train")
@@ -31,9 +36,19 @@ def settings_from(p: dict) -> TrainSettings:
                          backend=p["backend"])
 
 
-def main(argv: list[str] | None = None) -> None:
+def _train_ranked(world: World, model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews | None,
+                  hand: Gaussians, objects: dict[str, Gaussians], layer: HandLayer, s: TrainSettings, out: Path,
+                  live_dir: Path, cached: bool) -> list[dict]:
+    """train() with a DVCLive logger on rank 0 only."""
     from dvclive import Live
 
+    if not world.is_main:
+        return train(model, e, inputs, views, hand, objects, layer, s, out / "checkpoint.pt", None, cached, world)
+    with Live(dir=str(live_dir), save_dvc_exp=False, dvcyaml=None) as live:
+        return train(model, e, inputs, views, hand, objects, layer, s, out / "checkpoint.pt", live, cached, world)
+
+
+def main(argv: list[str] | None = None) -> None:
     params = stage_params("train", __doc__, argv, shared=("hand",))
     p, base = params["train"], Path.cwd()
     out = Path(p["models_dir"]) / p["variant"]
@@ -59,9 +74,14 @@ def main(argv: list[str] | None = None) -> None:
     s = settings_from(p)
     train_e = e.subset(split.train)
     grasp_views = load_grasp_views(views, train_e.grasp_ids, s.render_size, base) if s.photometric else None
-    with Live(dir=str(Path(p["live_dir"]) / p["variant"]), save_dvc_exp=False, dvcyaml=None) as live:
-        history = train(model, train_e, inputs, grasp_views, hand, objects, HandLayer(asset), s,
-                        out / "checkpoint.pt", live, cached=choice.frozen)
+    world = init_world()  # several ranks under torchrun; each trains on its share, rank 0 writes
+    try:
+        history = _train_ranked(world, model, train_e, inputs, grasp_views, hand, objects, HandLayer(asset), s,
+                                out, Path(p["live_dir"]) / p["variant"], choice.frozen)
+    finally:
+        close_world(world)
+    if not world.is_main:
+        return
     save_torch(out / "model.pt", model.state_dict())
     grasps_used = len(set(train_e.grasp_ids))
     info = {"variant": p["variant"], "backbone": dataclasses.asdict(choice), "train_grasps": grasps_used,

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -11,7 +12,9 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from pipeline.report.charts import write_dvc_plots_template
 from tests.conftest import ROOT
+from tests.pipeline.report.test_page import external_loads
 
 TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "retries": 1, "steps": 120},
         "render": {"size": 32, "object_views": 4, "heldout_every": 4, "grasp_views": 1, "hand_poses": 4,
@@ -56,8 +59,9 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
         _run(args, tmp_path)
     dvc = [sys.executable, "-m", "dvc"]
     first = _run(dvc + ["repro"], tmp_path)
-    for stage in ("synthesize", "ingest", "render", "fit_objects", "fit_hand", "train@full", "train@no_photometric",
-                  "evaluate@full", "evaluate@stride_14", "collision", "simulate"):
+    for stage in ("synthesize", "ingest", "render@0", "render_merge", "fit_objects@0", "fit_objects_merge", "fit_hand",
+                  "train@full", "train@no_photometric", "evaluate@full", "evaluate@stride_14", "collision", "simulate",
+                  "report"):
         assert f"Running stage '{stage}'" in first
     objects = pq.read_table(tmp_path / "data/tables/objects.parquet")
     assert objects.num_rows == 3 and set(objects.column("source").to_pylist()) == {"embedded"}
@@ -80,5 +84,28 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     predicted = set(pq.read_table(tmp_path / "data/predictions/full.parquet").column("method").to_pylist())
     assert set(trials.column("method").to_pylist()) == {"ground_truth"} | predicted
     assert "ground_truth/ground_truth/mano_capsule/all" in json.loads((tmp_path / "metrics/simulate.json").read_text())
+    _check_report(tmp_path / "data/report/index.html", objects.num_rows)
+    _check_plots_and_metrics(tmp_path, dvc)
     second = _run(dvc + ["repro"], tmp_path)
     assert "Running stage" not in second and "up to date" in second
+
+
+def _check_report(path: Path, objects: int) -> None:
+    html = path.read_text()
+    for anchor in ("dataset", "gallery", "hand", "training", "results", "simulation"):
+        assert f'<section id="{anchor}">' in html
+    assert html.count('<div class="object">') == objects and "input image" in html and "predicted (3DGS)" in html
+    assert "The paper's Table I" in html and "ground truth (ceiling)" in html and html.count("<svg") >= 3
+    assert "softhand: ground_truth/ground_truth" in html  # a MuJoCo snapshot
+    assert external_loads(html) == [] and "<script" not in html
+
+
+def _check_plots_and_metrics(root: Path, dvc: list[str]) -> None:
+    write_dvc_plots_template(root / ".dvc/plots_template.html")  # what setup.sh does
+    _run(dvc + ["plots", "show", "-o", "plots_out"], root)
+    page = (root / "plots_out/index.html").read_text()
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", page, flags=re.S)
+    assert "vegaEmbed(" in page and "<script src" not in page and external_loads(markup) == []
+    shown = _run(dvc + ["metrics", "show"], root)
+    for name in ("metrics/full.json", "metrics/simulate.json", "dvclive/full/metrics.json"):
+        assert name in shown

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import torch
 import trimesh
-from tqdm import tqdm
 
 from pipeline import atomic, camera, preview, tables
+from pipeline.executor import map_ordered
 from pipeline.grasp.optimize import GraspModel
 from pipeline.grasp.sequence import grasp_sequence
 from pipeline.grasp.surface import ObjectSurface
@@ -140,25 +140,51 @@ def _grasp_one(model: GraspModel, obj: GraspObject, folder: Path, settings: Synt
 
 def synthesize_dataset(root: Path, model: GraspModel, settings: SynthSettings, base: Path, rejects: Rejects,
                        sheet_dir: Path | None = None, dataset: str = "mano_dataset_1",
-                       validator: Callable[[GraspObject], Callable[[Try], str | None]] | None = None):
+                       validator: Callable[[GraspObject], Callable[[Try], str | None]] | None = None,
+                       workers: int = 1):
     """Grasp every object under root/object_dataset, writing its sequences; returns the grasp_tries table.
 
-    validator(object), when given, checks each geometrically passing try of that object (e.g. a simulated
-    trial); a try it refuses counts as failed and is retried."""
+    validator(object), when given (picklable when workers > 1), checks each geometrically passing try of that
+    object (e.g. a simulated trial); a try it refuses counts as failed and is retried. Objects fan out through
+    the executor seam (workers local processes, or Ray)."""
     entries, problems = graspxl.find_objects(root)
     for item, path, reason in problems:
         rejects.add("object", item, display_path(path, base), reason)
+    setup = (model, settings, Path(root), dataset, base, sheet_dir, validator)
     rows = []
-    for e in tqdm(entries, desc="grasps", unit="obj", disable=None):
-        try:
-            obj = load_grasp_object(e.object_id, e.mesh_path)
-        except meshes.MeshError as exc:
-            rejects.add("object", e.object_id, display_path(e.mesh_path, base), str(exc))
-            continue
-        folder = Path(root) / dataset / e.size_class / e.object_id
-        checked = dataclasses.replace(settings, validate=validator(obj)) if validator is not None else settings
-        obj_rows, problem = _grasp_one(model, obj, folder, checked, base, sheet_dir)
+    for obj_rows, problem in map_ordered(_object_task, entries, workers, _init_worker, setup, desc="grasps"):
         rows += obj_rows
         if problem:
-            rejects.add("object", e.object_id, display_path(e.mesh_path, base), problem)
+            rejects.add(*problem)
     return tables.build_table(tables.GRASP_TRIES, tables.rows_to_columns(tables.GRASP_TRIES, rows))
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(model: GraspModel, settings: SynthSettings, root: Path, dataset: str, base: Path,
+                 sheet_dir: Path | None, validator: Callable | None) -> None:
+    _WORKER.update(model=model, settings=settings, root=root, dataset=dataset, base=base, sheet_dir=sheet_dir,
+                   validator=validator)
+
+
+def _object_task(e) -> tuple[list[dict], tuple | None]:
+    """The try rows of one object (a graspxl entry) and its reject (kind, item, file, reason), if any; on one
+    torch thread wherever it runs, so the bytes do not depend on the backend or the number of workers."""
+    w, threads = _WORKER, torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return _grasp_entry(e, w)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _grasp_entry(e, w: dict) -> tuple[list[dict], tuple | None]:
+    try:
+        obj = load_grasp_object(e.object_id, e.mesh_path)
+    except meshes.MeshError as exc:
+        return [], ("object", e.object_id, display_path(e.mesh_path, w["base"]), str(exc))
+    folder = w["root"] / w["dataset"] / e.size_class / e.object_id
+    checked = dataclasses.replace(w["settings"], validate=w["validator"](obj)) if w["validator"] else w["settings"]
+    obj_rows, problem = _grasp_one(w["model"], obj, folder, checked, w["base"], w["sheet_dir"])
+    return obj_rows, ("object", e.object_id, display_path(e.mesh_path, w["base"]), problem) if problem else None

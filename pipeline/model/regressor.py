@@ -38,5 +38,6 @@ class GraspRegressor(nn.Module):
                           transl=out.transl_norm * self.transl_std + self.transl_mean, transl_norm=out.transl_norm,
                           joints2d=out.joints2d)
 
-    def forward(self, images: Tensor) -> Prediction:  # [B, 3, S, S] in [0, 1]
-        return self.from_features(self.backbone(images))
+    def forward(self, images: Tensor, features: bool = False) -> Prediction:  # [B, 3, S, S] in [0, 1]
+        """The grasps of images, or of backbone features [B, h, w, C] already computed (features)."""
+        return self.from_features(images if features else self.backbone(images))

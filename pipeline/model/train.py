@@ -18,6 +18,7 @@ from pipeline.hand import HandLayer
 from pipeline.hand.rotations import axis_angle_to_matrix
 from pipeline.handsplat.scene import render_scene
 from pipeline.model.data import Examples, GraspViews, project, to_object
+from pipeline.model.distributed import World, all_ranks_sum, rank_share, wrap
 from pipeline.model.losses import WEIGHTS, ManoTerms, alpha_schedule, image_loss, mano_losses
 from pipeline.model.regressor import GraspRegressor, Prediction
 from pipeline.splat.gaussians import Gaussians
@@ -91,23 +92,28 @@ def photometric(p: Prediction, e: Examples, index: Tensor, views: GraspViews, ha
 
 def train(model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews | None, hand: Gaussians | None,
           objects: dict[str, Gaussians], layer: HandLayer, s: TrainSettings, checkpoint: Path, live=None,
-          cached: bool = False) -> list[dict]:
+          cached: bool = False, world: World = World()) -> list[dict]:
     """Train model on examples e (inputs: images, or backbone features when cached), resuming from checkpoint
-    when it holds an earlier run with the same settings; returns one dict of mean loss terms per epoch."""
+    when it holds an earlier run with the same settings; returns one dict of mean loss terms per epoch.
+
+    With several ranks (torchrun), each takes its share of every epoch, in batches of batch_size, and only
+    rank 0 logs and writes the checkpoint."""
     torch.manual_seed(s.seed)
-    gen = torch.Generator().manual_seed(s.seed)
+    gen = torch.Generator().manual_seed(s.seed)  # the same on every rank: one order, shared out
+    net = wrap(model, world)
     optimizer = torch.optim.AdamW(param_groups(model, s), weight_decay=s.weight_decay)
     scheduler = torch.optim.lr_scheduler.StepLR(optimizer, s.lr_step, s.lr_gamma)
     key = s.fingerprint(e, inputs)
     start, history = _resume(checkpoint, key, model, optimizer, scheduler, gen)
+    live = live if world.is_main else None
     for epoch in range(start, s.epochs):
         alpha = alpha_schedule(epoch, s.epochs, s.photometric_warmup) if s.photometric else 1.0
         model.train()
-        order = torch.randperm(len(e), generator=gen)
-        sums: dict[str, float] = {}
-        for first in range(0, len(e), s.batch_size):
+        order = rank_share(torch.randperm(len(e), generator=gen), world)
+        sums: dict[str, float] = {"examples": 0.0}
+        for first in range(0, len(order), s.batch_size):
             index = order[first:first + s.batch_size]
-            p = model.from_features(inputs[index]) if cached else model(inputs[index])
+            p = net(inputs[index], features=cached)
             terms = mano_losses(predicted_terms(layer, p, e.betas[index]),
                                 mano_targets(layer, e, index, model.transl_mean, model.transl_std), s.weights)
             loss = alpha * terms["mano"] + terms["joints2d"]  # the 2D term (ours) is not scheduled
@@ -119,6 +125,7 @@ def train(model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews 
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
+            sums["examples"] += len(index)
             for name, value in terms.items():
                 sums[name] = sums.get(name, 0.0) + value.item() * len(index)
                 if live is not None:
@@ -127,9 +134,12 @@ def train(model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews 
                 live.log_metric("train/alpha", alpha)
                 live.next_step()
         scheduler.step()
-        history.append({"epoch": epoch, **{k: v / len(e) for k, v in sums.items()}})
+        sums = all_ranks_sum(sums, world)
+        count = sums.pop("examples")
+        history.append({"epoch": epoch, **{k: v / count for k, v in sums.items()}})
         log.info("epoch %d: %s", epoch, ", ".join(f"{k} {v:.4g}" for k, v in history[-1].items() if k != "epoch"))
-        _save(checkpoint, key, model, optimizer, scheduler, gen, epoch, history)
+        if world.is_main:
+            _save(checkpoint, key, model, optimizer, scheduler, gen, epoch, history)
     return history
 
 

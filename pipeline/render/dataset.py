@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -128,9 +129,11 @@ def _render_task(obj: dict) -> tuple[list[dict], list[tuple]]:
 
 
 def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, asset: HandAsset, s: RenderSettings,
-                   out: Path, base: Path, only: list[str] | None = None, workers: int = 1) -> tuple:
-    """Render the hand alone, then every object (or those in only) and its grasps, over workers processes,
-    into out/images/<object>/ (the hand into out/images/hand/), with one sheet per object in out/sheets/.
+                   out: Path, base: Path, only: list[str] | None = None, workers: int = 1,
+                   with_hand: bool = True) -> tuple:
+    """Render the hand alone (unless not with_hand), then every object (or those in only) and its grasps,
+    over workers processes, into out/images/<object>/ (the hand into out/images/hand/), with one sheet per
+    object in out/sheets/.
 
     Returns the views, hand_poses and rejects tables.
     """
@@ -139,14 +142,17 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
         by_object.setdefault(g["object_id"], []).append(g)
     grasp_poses = np.array(grasps.column("hand_pose").to_pylist(), np.float64).reshape(-1, 45) + asset.hands_mean
     poses = hand_pose_set(asset, grasp_poses, s.hand_poses, s.heldout_every)
-    renderer = Renderer(s.size, s.size, s.fov_deg, s.supersample)
-    try:
-        rows = render_hand_views(renderer, asset, poses, s.hand_views, s, out / "images" / "hand", base)
-    finally:
-        renderer.close()
-    todo = [o for o in objects.to_pylist() if not only or o["object_id"] in only]
+    rows = []
+    if with_hand:
+        renderer = Renderer(s.size, s.size, s.fov_deg, s.supersample)
+        try:
+            rows = render_hand_views(renderer, asset, poses, s.hand_views, s, out / "images" / "hand", base)
+        finally:
+            renderer.close()
+    todo = [o for o in objects.to_pylist() if only is None or o["object_id"] in only]
     results = map_ordered(_render_task, todo, workers, _init_worker,
-                          (asset, s, by_object, _start_poses(sequences), out, base), desc="render")
+                          (asset, s, by_object, _start_poses(sequences), out, base), desc="render",
+                          gpu=os.environ.get("PYOPENGL_PLATFORM") == "egl")
     if "renderer" in _WORKER:  # the work ran in this process
         _WORKER.pop("renderer").close()
     rejects = Rejects("render")

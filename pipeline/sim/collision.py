@@ -1,8 +1,10 @@
 """Collision parts of objects: MuJoCo treats every mesh geom as its convex hull, so a concave object is split
 into convex parts with CoACD (once per object, cached as OBJ files); a nearly convex one is its own hull."""
-
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +18,7 @@ from pipeline.ingest import meshes
 from pipeline.ingest.dataset import display_path
 
 log = logging.getLogger("grasplat.sim")
+CACHE_FOLDER = "collision_cache"  # in the synthesiser's report folder: its check's decompositions, for reuse
 
 
 @dataclass(frozen=True)
@@ -43,10 +46,38 @@ def _hull(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(hull.vertices), np.asarray(hull.faces)
 
 
-def decompose(mesh: trimesh.Trimesh, s: DecompositionSettings) -> Decomposition:
-    """The object's convex parts: its hull when nearly convex, else CoACD's parts (the hull if CoACD fails)."""
+def decompose(mesh: trimesh.Trimesh, s: DecompositionSettings, cache: Path | None = None,
+              store: bool = True) -> Decomposition:
+    """The object's convex parts: its hull when nearly convex, else CoACD's parts (the hull if CoACD fails).
+
+    With cache, a folder, a decomposition of the same vertices, faces and settings made earlier (e.g. by the
+    synthesiser's check) is read from it, and a new one is written to it when store."""
     solid = mesh.copy()
     solid.merge_vertices(merge_tex=True, merge_norm=True)
+    if cache is None:
+        return _decompose(solid, s)
+    folder = Path(cache) / _cache_key(solid, s)
+    if (folder / "decomposition.json").is_file():
+        meta = json.loads((folder / "decomposition.json").read_text())
+        return Decomposition(read_parts([folder / f"part_{k:02d}.obj" for k in range(meta["parts"])]),
+                             meta["method"], meta["note"])
+    d = _decompose(solid, s)
+    if not store:
+        return d
+    write_parts(folder, d.parts)
+    meta = {"parts": len(d.parts), "method": d.method, "note": d.note}
+    atomic.write_text(folder / "decomposition.json", json.dumps(meta, sort_keys=True) + "\n")
+    return d
+
+
+def _cache_key(solid: trimesh.Trimesh, s: DecompositionSettings) -> str:
+    h = hashlib.sha256(json.dumps(dataclasses.asdict(s), sort_keys=True).encode())
+    h.update(np.ascontiguousarray(solid.vertices, np.float64).tobytes())
+    h.update(np.ascontiguousarray(solid.faces, np.int64).tobytes())
+    return h.hexdigest()[:24]
+
+
+def _decompose(solid: trimesh.Trimesh, s: DecompositionSettings) -> Decomposition:
     if solid.is_watertight and solid.volume / solid.convex_hull.volume > s.convex_ratio:
         return Decomposition([_hull(solid)], "hull", "")
     try:
@@ -97,12 +128,12 @@ def volume_ratio(parts: list, mesh: trimesh.Trimesh) -> float:
 
 
 def _decompose_task(job: tuple) -> tuple[dict | None, tuple | None]:
-    obj, s, out, base = job
+    obj, s, out, base, cache = job
     try:
         mesh = meshes.load_object_mesh(obj, base)
     except (meshes.MeshError, ValueError, OSError) as exc:
         return None, ("object", obj["object_id"], display_path(base / obj["mesh_path"], base), f"cannot load: {exc}")
-    d = decompose(mesh, s)
+    d = decompose(mesh, s, cache, store=False)
     paths = write_parts(out / obj["object_id"], d.parts)
     return {"object_id": obj["object_id"], "method": d.method, "parts": len(d.parts),
             "part_paths": [display_path(p, base) for p in paths], "volume_ratio": volume_ratio(d.parts, mesh),
@@ -110,8 +141,9 @@ def _decompose_task(job: tuple) -> tuple[dict | None, tuple | None]:
 
 
 def decompose_objects(objects: list[dict], s: DecompositionSettings, out: Path, base: Path,
-                      workers: int = 1) -> tuple[list[dict], list[tuple]]:
+                      workers: int = 1, cache: Path | None = None) -> tuple[list[dict], list[tuple]]:
     """Collision rows of every objects-table row (parts in out/<object_id>/), and (kind, item, file, reason)
-    rejects for meshes that cannot be loaded."""
-    results = map_ordered(_decompose_task, [(o, s, out, base) for o in objects], workers, desc="collision")
+    rejects for meshes that cannot be loaded; cache: where earlier decompositions are looked up (read only)."""
+    jobs = [(o, s, out, base, cache) for o in objects]
+    results = map_ordered(_decompose_task, jobs, workers, desc="collision")
     return [r for r, _ in results if r], [p for _, p in results if p]

@@ -25,7 +25,8 @@ from pipeline.sim.capsule_hand import capsule_hand, palm_side
 from pipeline.sim.collision import read_parts
 from pipeline.sim.softhand import SoftHandSettings, add_softhand, softhand_control, softhand_pose
 from pipeline.sim.scene import Physics, add_capsule_hand, add_object, capsule_control, new_spec
-from pipeline.sim.trial import DIRECTIONS, FINGER_NAMES, Protocol, TrialResult, deepest_contact, geom_owners, run_trial
+from pipeline.sim.trial import (DIRECTIONS, FINGER_NAMES, HandControl, Protocol, TrialResult, deepest_contact,
+                                geom_owners, run_trial)
 
 
 HANDS = ("mano_capsule", "softhand")
@@ -147,12 +148,18 @@ class TrialRunner:
         values = np.concatenate([g.hand_rot, g.hand_pose, g.betas, g.hand_trans])
         if not np.isfinite(values).all():
             return TrialResult.invalid("nan_prediction")
+        posed = None if hand == "softhand" else self.posed(g)
+        model, control = self.model_and_control(g, parts, hand, posed)
+        return run_trial(model, control, self.protocol, None if posed is None else depth_of(posed[1]))
+
+    def model_and_control(self, g: GraspToTest, parts: list, hand: str, posed: tuple | None = None
+                          ) -> tuple[mujoco.MjModel, HandControl]:
+        """The compiled scene of g with hand (mano_capsule | softhand) and how a trial drives that hand."""
         if hand == "softhand":
             model = self.softhand_placed(g, parts)[1]
-            return run_trial(model, softhand_control(model), self.protocol)
-        posed = self.posed(g)
+            return model, softhand_control(model)
         model = self.capsule_scene(g, parts, posed).compile()
-        return run_trial(model, capsule_control(model, self.physics), self.protocol, depth_of(posed[1]))
+        return model, capsule_control(model, self.physics)
 
 
 def trial_row(g: GraspToTest, hand: str, r: TrialResult) -> dict:

@@ -98,15 +98,10 @@ def run_trial(model: mujoco.MjModel, hand: HandControl, p: Protocol, penetration
     depth = penetration if penetration is not None else deepest_contact(model, data, owners)
     if depth > p.max_penetration:
         return TrialResult.invalid("penetration", depth)
-    data.qpos[hand.qpos_index] = hand.open_qpos
     obj = _object_dofs(model)
     pinned = data.qpos[obj[0]].copy()
-    steps = max(1, round(p.close_time / model.opt.timestep))
+    close_hand(model, data, hand, p)
     settle = max(1, round(p.settle_time / model.opt.timestep))
-    data.eq_active[model.equality("pin").id] = 1  # the object is held, so the first finger cannot push it away
-    for k in range(steps + settle):
-        data.ctrl[:] = hand.open_ctrl + (hand.closed_ctrl - hand.open_ctrl) * min(1.0, (k + 1) / steps)
-        mujoco.mj_step(model, data)
     touching = {part for part, dist in hand_object_contacts(model, data, owners) if dist < 1e-3}
     contacts = {f: f in touching for f in FINGER_NAMES}
     contact_ok = sum(contacts.values()) >= p.min_fingers
@@ -123,6 +118,17 @@ def run_trial(model: mujoco.MjModel, hand: HandControl, p: Protocol, penetration
     if not contact_ok:
         result.hold_success, result.failure = False, "few_contacts"
     return result
+
+
+def close_hand(model: mujoco.MjModel, data: mujoco.MjData, hand: HandControl, p: Protocol) -> None:
+    """From the pre-grasp, close the hand over close_time on the object held in place, then settle."""
+    data.qpos[hand.qpos_index] = hand.open_qpos
+    steps = max(1, round(p.close_time / model.opt.timestep))
+    settle = max(1, round(p.settle_time / model.opt.timestep))
+    data.eq_active[model.equality("pin").id] = 1  # the object is held, so the first finger cannot push it away
+    for k in range(steps + settle):
+        data.ctrl[:] = hand.open_ctrl + (hand.closed_ctrl - hand.open_ctrl) * min(1.0, (k + 1) / steps)
+        mujoco.mj_step(model, data)
 
 
 def _object_dofs(model: mujoco.MjModel) -> tuple[slice, slice]:

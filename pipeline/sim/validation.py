@@ -4,6 +4,8 @@ only grasps that lifted their object in simulation)."""
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import trimesh
@@ -17,22 +19,27 @@ from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 
 
-def trial_validator(asset: HandAsset, physics: Physics = Physics(), protocol: Protocol = Protocol(),
-                    collision: DecompositionSettings = DecompositionSettings(),
-                    rule: str = "hold") -> Callable[[GraspObject], Callable[[Try], str | None]]:
-    """Per object, a synthesis validator: None when the try's grasp passes rule ("hold" or "contact") with the
-    MANO-capsule hand, else the trial's failure."""
-    runner = TrialRunner(asset, physics, protocol)
+@dataclass(frozen=True)
+class TrialCheck:
+    """Per object, a synthesis validator (picklable, so synthesis can fan out): None when the try's grasp
+    passes rule ("hold" or "contact") with the MANO-capsule hand, else the trial's failure."""
 
-    def for_object(obj: GraspObject) -> Callable[[Try], str | None]:
+    asset: HandAsset
+    physics: Physics = Physics()
+    protocol: Protocol = Protocol()
+    collision: DecompositionSettings = DecompositionSettings()
+    rule: str = "hold"
+    cache: Path | None = None  # where decompositions are kept for the collision stage to reuse
+
+    def __call__(self, obj: GraspObject) -> Callable[[Try], str | None]:
+        runner = TrialRunner(self.asset, self.physics, self.protocol)
         mesh = trimesh.Trimesh(obj.surface.vertices, obj.surface.faces, process=False)
-        parts, depth = decompose(mesh, collision).parts, MeshDepth(mesh)
+        parts, depth = decompose(mesh, self.collision, self.cache).parts, MeshDepth(mesh)
 
         def check(t: Try) -> str | None:
             g = GraspToTest("synthesis", "synthesis", obj.object_id, obj.object_id, "", np.asarray(t.grasp.rot),
-                            np.asarray(t.grasp.pose) - asset.hands_mean, np.zeros(10), np.asarray(t.grasp.trans))
+                            np.asarray(t.grasp.pose) - self.asset.hands_mean, np.zeros(10), np.asarray(t.grasp.trans))
             r = runner.trial(g, parts, depth)
-            ok = r.hold_success if rule == "hold" else r.contact_success
+            ok = r.hold_success if self.rule == "hold" else r.contact_success
             return None if ok else f"simulated trial failed ({r.failure or 'hold'})"
         return check
-    return for_object

@@ -151,14 +151,15 @@ def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: P
     rejects = Rejects("fit_objects")
     todo = []
     for obj in objects.to_pylist():
-        if only and obj["object_id"] not in only:
+        if only is not None and obj["object_id"] not in only:
             continue
         if obj["object_id"] in by_object:
             todo.append((obj, sorted(by_object[obj["object_id"]], key=lambda r: r["view_id"])))
         else:
             rejects.add("object", obj["object_id"], obj["mesh_path"], "no object views (rejected or not rendered)")
     threads = 1 if workers > 1 else 0
-    results = map_ordered(_fit_task, todo, workers, _init_worker, (s, out, base, threads), desc="fit_objects")
+    results = map_ordered(_fit_task, todo, workers, _init_worker, (s, out, base, threads), desc="fit_objects",
+                          gpu=True)
     rows = []
     for row, problems in results:
         rows += [row] if row is not None else []

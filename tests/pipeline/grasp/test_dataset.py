@@ -73,12 +73,12 @@ def test_contact_sheets_are_written(synthesized):
     assert img.shape[0] > 300 and len(np.unique(img.reshape(-1, 3), axis=0)) > 50
 
 
-def test_same_settings_give_same_bytes(tmp_path, open_hand):
+def test_same_settings_give_same_bytes_in_process_and_in_worker_processes(tmp_path, open_hand):
     digests = []
-    for run in ("a", "b"):
-        write_catalog(tmp_path / run, 1, seed=0, texture_size=16)
+    for run, workers in (("a", 1), ("b", 2)):
+        write_catalog(tmp_path / run, 2, seed=0, texture_size=16)
         synthesize_dataset(tmp_path / run, GraspModel(open_hand), SynthSettings(attempts=1), tmp_path / run,
-                           Rejects("synthesize"))
-        digests.append(hashlib.sha256((tmp_path / run / "mano_dataset_1/large/box_000/mano_1.npy").read_bytes())
-                       .hexdigest())
-    assert digests[0] == digests[1]
+                           Rejects("synthesize"), workers=workers)
+        digests.append([hashlib.sha256(p.read_bytes()).hexdigest()
+                        for p in sorted((tmp_path / run / "mano_dataset_1").rglob("*.npy"))])
+    assert len(digests[0]) == 2 and digests[0] == digests[1]

@@ -35,3 +35,18 @@ def test_parts_round_trip_and_a_broken_mesh_is_rejected(tmp_path):
     row = {"object_id": "broken", "mesh_path": "broken.obj", "scale_to_m": 1.0, "center_offset": [0.0, 0.0, 0.0]}
     rows, rejects = decompose_objects([row], DecompositionSettings(), tmp_path / "out", tmp_path)
     assert rows == [] and rejects[0][1] == "broken" and "cannot load" in rejects[0][3]
+
+
+def test_a_cached_decomposition_is_reused_for_the_same_mesh_and_settings_only(tmp_path):
+    import json
+
+    mesh = trimesh.creation.annulus(0.02, 0.04, 0.03)  # concave: CoACD runs
+    first = decompose(mesh, DecompositionSettings(), tmp_path)
+    (folder,) = [p for p in tmp_path.iterdir() if p.is_dir()]
+    meta = json.loads((folder / "decomposition.json").read_text())
+    (folder / "decomposition.json").write_text(json.dumps({**meta, "note": "read back"}))  # marks a cache hit
+    again = decompose(mesh.copy(), DecompositionSettings(), tmp_path)
+    assert again.note == "read back" and again.method == first.method == "coacd"
+    assert len(again.parts) == len(first.parts) and np.abs(again.parts[0][0] - first.parts[0][0]).max() < 1e-6
+    other = decompose(mesh, DecompositionSettings(threshold=0.1), tmp_path, store=False)
+    assert other.note == "" and len([p for p in tmp_path.iterdir() if p.is_dir()]) == 1

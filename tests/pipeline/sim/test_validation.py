@@ -10,13 +10,13 @@ from pipeline.sim.collision import DecompositionSettings, decompose
 from pipeline.sim.dataset import MeshDepth, TrialRunner, ground_truth
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
-from pipeline.sim.validation import trial_validator
+from pipeline.sim.validation import TrialCheck
 
 
 def test_synthesis_with_the_trial_keeps_only_grasps_that_hold(tmp_path, open_hand):
     write_catalog(tmp_path, 2, seed=0, texture_size=16)
     tries = synthesize_dataset(tmp_path, GraspModel(open_hand), SynthSettings(attempts=2), tmp_path,
-                               Rejects("synthesize"), validator=trial_validator(open_hand))
+                               Rejects("synthesize"), validator=TrialCheck(open_hand))
     t = ingest(tmp_path, "original", None, "auto", open_hand, 0.005, 0.2, tmp_path)
     assert t.grasps.num_rows == sum(tries.column("passed").to_pylist()) > 0
     runner = TrialRunner(open_hand, Physics(), Protocol())

@@ -1,0 +1,65 @@
+"""Everything the report reads from a run's outputs, as plain rows; what is missing is left empty."""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pipeline import tables
+
+
+@dataclass
+class RunOutputs:
+    """A run's tables (as row dicts), metrics and training curves."""
+
+    objects: list[dict]
+    grasps: list[dict]
+    views: list[dict]
+    splats: list[dict]
+    hand_fit: list[dict]
+    grasp_check: list[dict]
+    collision: list[dict]
+    trials: list[dict]
+    predictions: dict[str, list[dict]]  # variant -> rows
+    metrics: dict[str, dict]  # variant -> the evaluate stage's JSON
+    simulate: dict
+    curves: dict[str, dict[str, list[tuple[float, float]]]]  # variant -> loss term -> (step, value)
+    rejects: dict[str, list[dict]] = field(default_factory=dict)  # stage -> rows
+
+
+def rows(path: Path) -> list[dict]:
+    """The rows of a Parquet table, [] when the file does not exist."""
+    return tables.read_table(path).to_pylist() if Path(path).is_file() else []
+
+
+def curves(live_dir: Path) -> dict[str, list[tuple[float, float]]]:
+    """Every DVCLive TSV under live_dir/plots/metrics: term -> (step, value)."""
+    out = {}
+    for tsv in sorted((Path(live_dir) / "plots" / "metrics").rglob("*.tsv")):
+        with tsv.open(newline="") as fh:
+            reader = csv.DictReader(fh, delimiter="\t")
+            out[tsv.stem] = [(float(r["step"]), float(r[tsv.stem])) for r in reader]
+    return out
+
+
+def _json(path: Path) -> dict:
+    return json.loads(Path(path).read_text()) if Path(path).is_file() else {}
+
+
+def load_run(dirs: dict[str, Path], variants: list[str], metrics_dir: Path, simulate_file: Path,
+             live_dir: Path) -> RunOutputs:
+    """Read a run whose stage folders are dirs (tables, synth, renders, splats, hand, collision, predictions,
+    trials)."""
+    rejects = {name: rows(dirs[key] / "rejects.parquet") for name, key in
+               (("synthesize", "synth"), ("ingest", "tables"), ("render", "renders"), ("fit_objects", "splats"),
+                ("collision", "collision"))}
+    return RunOutputs(
+        objects=rows(dirs["tables"] / "objects.parquet"), grasps=rows(dirs["tables"] / "grasps.parquet"),
+        views=rows(dirs["renders"] / "views.parquet"), splats=rows(dirs["splats"] / "splats.parquet"),
+        hand_fit=rows(dirs["hand"] / "hand_fit.parquet"), grasp_check=rows(dirs["hand"] / "grasp_check.parquet"),
+        collision=rows(dirs["collision"] / "collision.parquet"), trials=rows(dirs["trials"] / "trials.parquet"),
+        predictions={v: rows(dirs["predictions"] / f"{v}.parquet") for v in variants},
+        metrics={v: m for v in variants if (m := _json(Path(metrics_dir) / f"{v}.json"))},
+        simulate=_json(simulate_file), curves={v: curves(Path(live_dir) / v) for v in variants}, rejects=rejects)

@@ -1,0 +1,58 @@
+"""Images the report renders: grasps from 3DGS (the bound hand posed by a grasp with the object's model) and
+MuJoCo snapshots of trials after the hand has closed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import torch
+
+from pipeline.hand import HandAsset, HandLayer
+from pipeline.handsplat.model import faces_of
+from pipeline.handsplat.scene import render_scene
+from pipeline.sim.dataset import GraspToTest, TrialRunner
+from pipeline.sim.trial import close_hand
+from pipeline.splat.gaussians import Gaussians
+from pipeline.splat.objects import load_views
+
+
+@torch.no_grad()
+def grasp_renders(asset: HandAsset, hand: Gaussians, obj: Gaussians, view: dict, grasps: list[tuple[GraspToTest, str]],
+                  base: Path, backend: str = "auto") -> list[tuple[np.ndarray, str]]:
+    """(image [H, W, 3] in [0, 1], caption) of each grasp (object frame) seen from one grasp view's camera."""
+    layer, faces = HandLayer(asset), faces_of(asset)
+    target, _ = load_views([view], base)
+    t = lambda a: torch.as_tensor(np.asarray(a, np.float32))[None]  # noqa: E731
+    out = []
+    for g, caption in grasps:
+        scene = render_scene(hand, layer, faces, t(g.hand_rot), t(g.hand_pose), t(g.betas), t(g.hand_trans), [obj],
+                             None, target.viewmats[None], target.Ks[None], *target.size, torch.ones(3), backend)
+        out.append((scene.rgb[0, 0].clamp(0, 1).numpy(), caption))
+    return out
+
+
+def snapshot(model: mujoco.MjModel, data: mujoco.MjData, height: int = 240, width: int = 320) -> np.ndarray:
+    """RGB uint8 [height, width, 3] of the scene from a camera looking at the object."""
+    renderer = mujoco.Renderer(model, height, width)
+    try:
+        camera = mujoco.MjvCamera()
+        camera.lookat[:] = data.body("object").xpos
+        camera.distance, camera.azimuth, camera.elevation = 0.45, 135.0, -25.0
+        renderer.update_scene(data, camera=camera)
+        return renderer.render().copy()
+    finally:
+        renderer.close()
+
+
+def trial_snapshots(runner: TrialRunner, cases: list[tuple[GraspToTest, list, str, str]]
+                    ) -> list[tuple[np.ndarray, str]]:
+    """(image, caption) of each (grasp, collision parts, hand, caption) once the trial has closed the hand."""
+    out = []
+    for g, parts, hand, caption in cases:
+        model, control = runner.model_and_control(g, parts, hand)
+        data = mujoco.MjData(model)
+        close_hand(model, data, control, runner.protocol)
+        out.append((snapshot(model, data), caption))
+    return out

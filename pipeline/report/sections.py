@@ -1,0 +1,150 @@
+"""The report's sections, each built from plain rows (dicts) and paths the report stage has read."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.report import charts
+from pipeline.report.page import image, number, table, text
+
+# Table I of the paper (its GraspXL-derived dataset and YCB, IsaacGym with the QB SoftHand, contact rule).
+PAPER_TABLE_I = [  # method, grasp accuracy %, MJE cm, RRE deg, translation cm, YCB grasp accuracy %, time s
+    ("GANHand", 37.1, 2.22, 16.23, 7.38, 26.3, 0.26),
+    ("Affordance Diffusion", 34.2, 2.11, 16.03, 7.00, 0.0, 0.83),
+    ("GraspLAT (ours)", 61.4, 1.58, 15.15, 5.23, 63.2, 0.38),
+    ("GraspLAT, 224x224 input", 60.0, 1.59, 15.43, 5.36, 52.6, 0.13),
+    ("GraspLAT, stride 14", 58.5, 1.59, 15.19, 5.26, 47.4, 0.12),
+    ("GraspLAT, w/o L_pose and L_transl", 60.1, 1.66, 15.18, 5.60, 62.9, 0.38),
+]
+HANDS = ("softhand", "mano_capsule")
+
+
+def dataset_section(objects: list[dict], grasps: list[dict], views: list[dict],
+                    rejects: dict[str, list[dict]]) -> str:
+    """Objects, grasps and views counted by split and kind, and every reject with its reason."""
+    by_split = Counter(o["split"] for o in objects)
+    grasp_split = Counter(g["split"] for g in grasps)
+    kinds = Counter(v["kind"] for v in views)
+    rows = [[f"{name} ({split})", count] for name, counter in (("objects", by_split), ("grasps", grasp_split))
+            for split, count in sorted(counter.items())]
+    rows += [[f"views: {kind}", count] for kind, count in sorted(kinds.items())]
+    sources = ", ".join(f"{s}: {n}" for s, n in sorted(Counter(o["source"] for o in objects).items()))
+    out = f"<p>{len(objects)} objects ({text(sources)}), {len(grasps)} grasps, {len(views)} rendered views.</p>"
+    out += table(["what", "count"], rows)
+    listed = [[stage, r["kind"], r["item"], r["file"], r["reason"]] for stage, rs in sorted(rejects.items())
+              for r in rs]
+    counts = ", ".join(f"{stage}: {len(rs)}" for stage, rs in sorted(rejects.items()))
+    out += f"<h3>Rejects</h3><p>{len(listed)} in all ({text(counts)}).</p>"
+    return out + (table(["stage", "kind", "item", "file", "reason"], listed) if listed else "")
+
+
+def gallery_section(objects: list[dict], views: list[dict], splats: list[dict], sheets: dict[str, Path],
+                    chosen: dict[str, str], grasp_renders: dict[str, list[tuple[np.ndarray, str]]], base: Path,
+                    grasp_views: int = 3) -> str:
+    """Per object: the input image and grasp views of its chosen grasp, the predicted beside the ground-truth
+    grasp rendered from 3DGS, and its 3DGS renders beside ground truth (PSNR)."""
+    psnr = {s["object_id"]: s["psnr"] for s in splats}
+    out = []
+    for obj in objects:
+        oid = obj["object_id"]
+        mine = sorted((v for v in views if v["grasp_id"] == chosen.get(oid)), key=lambda v: v["view_id"])
+        figures = [image(base / v["image_path"], "input image") for v in mine if v["kind"] == "input"]
+        figures += [image(base / v["image_path"], v["view_id"].rsplit("-", 1)[-1]) for v in mine
+                    if v["kind"] == "grasp"][:grasp_views]
+        figures += [image(img, caption) for img, caption in grasp_renders.get(oid, [])]
+        if oid in sheets:
+            caption = f"3DGS: ground truth (top) / render (bottom), {number(psnr.get(oid))} dB"
+            figures.append(image(sheets[oid], caption))
+        grasp = f", grasp {text(chosen[oid])}" if oid in chosen else ""
+        out.append(f'<div class="object"><h3>{text(oid)} <span class="note">({text(obj["split"])}, '
+                   f'{text(obj["source"])}{grasp})</span></h3>{"".join(figures)}</div>')
+    return "".join(out)
+
+
+def hand_section(hand_fit: list[dict], grasp_check: list[dict], images: list[tuple[Path, str]]) -> str:
+    """The bound hand model's held-out PSNR/SSIM and its grasp views re-rendered from 3DGS."""
+    rows = [["held-out hand views", len(hand_fit), _mean(hand_fit, "psnr"), _mean(hand_fit, "ssim")],
+            ["grasp views (hand + object 3DGS)", len(grasp_check), _mean(grasp_check, "psnr"),
+             _mean(grasp_check, "ssim")]]
+    figures = "".join(image(path, caption) for path, caption in images if path.exists())
+    return table(["renders", "views", "PSNR (dB)", "SSIM"], rows, digits=3) + figures
+
+
+def _mean(rows: list[dict], key: str) -> float:
+    values = [r[key] for r in rows if r[key] is not None and np.isfinite(r[key])]
+    return float(np.mean(values)) if values else float("nan")
+
+
+def training_section(curves: dict[str, dict[str, list[tuple[float, float]]]]) -> str:
+    """One chart per variant with every logged loss term against the step (log scale)."""
+    out = []
+    for variant, terms in sorted(curves.items()):
+        rows = [{"step": s, "value": v, "term": term} for term, points in sorted(terms.items())
+                for s, v in points if v > 0 and np.isfinite(v)]
+        if rows:
+            out.append(f"<figure>{charts.line_chart(rows, 'step', 'value', 'term', variant, log_y=True)}</figure>")
+    return "".join(out) or "<p>No training curves were logged.</p>"
+
+
+def _rate(simulate: dict, key: str, rule: str) -> float | None:
+    entry = simulate.get(key)
+    return None if entry is None else 100.0 * entry[f"{rule}_rate"]
+
+
+def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) -> list[list[object]]:
+    """Table I of this run: per variant and baseline (and ground truth), grasp accuracy under both rules
+    and both hands on the test split, MJE, RRE, translation error, zero-shot accuracy and inference time."""
+    entries = [(f"{v} (model)", v, "model") for v in metrics]
+    entries += [(f"{m} grasp (baseline)", baselines_from, m) for m in ("mean", "retrieval")
+                if baselines_from in metrics]
+    rows = []
+    for label, variant, method in entries:
+        m = metrics[variant]
+        result = m["results"].get(f"{method}/test", {})
+        rates = [_rate(simulate, f"{variant}/{method}/{hand}/test", rule) for hand in HANDS
+                 for rule in ("contact", "hold")]
+        seconds = m.get("inference_s_per_image_median", {}).get("test") if method == "model" else None
+        rows.append([label, *rates, result.get("mje_cm"), result.get("rre_deg"), result.get("transl_cm"),
+                     _rate(simulate, f"{variant}/{method}/softhand/zeroshot", "contact"), seconds])
+    gt = [_rate(simulate, f"ground_truth/ground_truth/{hand}/test", rule) for hand in HANDS
+          for rule in ("contact", "hold")]
+    rows.append(["ground truth (ceiling)", *gt, 0.0, 0.0, 0.0,
+                 _rate(simulate, "ground_truth/ground_truth/softhand/zeroshot", "contact"), None])
+    return rows
+
+
+def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: str) -> str:
+    """This run's Table I next to the paper's, labelled as a different dataset and hand model."""
+    header = ["method", "SoftHand-like: contact rule %", "SoftHand-like: hold rule %", "MANO-capsule: contact rule %",
+              "MANO-capsule: hold rule %", "MJE (cm)", "RRE (deg)", "translation (cm)",
+              "zero-shot: SoftHand-like contact %", "inference (s/image)"]
+    ours = table(header, results_rows(metrics, simulate, baselines_from), digits=2)
+    paper = table(["method", "grasp accuracy %", "MJE (cm)", "RRE (deg)", "translation (cm)", "YCB grasp accuracy %",
+                   "time (s)"], [list(r) for r in PAPER_TABLE_I])
+    return (f"<h3>This run (test split; MuJoCo)</h3>{ours}<p class=\"note\">Grasp accuracy under the paper's rule "
+            "(at least two fingers touch) and the stricter hold rule (six pulls, under 2 cm and 15 degrees), with "
+            "the SoftHand-like and the MANO-capsule hands. The zero-shot set is the held-out shape family (or YCB). "
+            "Inference time is the median per image on this run's device.</p>"
+            f"<h3>The paper's Table I (published numbers)</h3>{paper}<p class=\"note\">A different dataset (5,849 "
+            "GraspXL objects, 512-pixel images, DINOv2), simulator (IsaacGym) and hand (the QB SoftHand): these "
+            "numbers are a reference, not comparable with this run's.</p>")
+
+
+def simulation_section(trials: list[dict], snapshots: list[tuple[np.ndarray, str]]) -> str:
+    """Trial outcomes by failure type per method and hand (test split), and a few rendered trials."""
+    counts = Counter((f"{t['variant']}/{t['method']}", t["hand"], t["failure"] or "success")
+                     for t in trials if t["split"] == "test")
+    out = []
+    for hand in HANDS:
+        rows = [{"method": m, "trials": n, "outcome": o} for (m, h, o), n in sorted(counts.items()) if h == hand]
+        if rows:
+            out.append(f"<figure>{charts.stacked_bars(rows, 'method', 'trials', 'outcome', hand)}</figure>")
+    outcomes = sorted({o for _, _, o in counts})
+    methods = sorted({(m, h) for m, h, _ in counts})
+    listed = [[f"{m} ({h})", *[counts.get((m, h, o), 0) for o in outcomes]] for m, h in methods]
+    out.append(table(["method (hand)", *outcomes], listed))
+    out += [image(img, caption) for img, caption in snapshots]
+    return "".join(out)

@@ -1,0 +1,43 @@
+import re
+
+import numpy as np
+
+from pipeline.report import charts, page, sections
+
+
+def external_loads(html: str) -> list[str]:
+    """src/href attributes and CSS url()s that point outside the page (anything but data: URIs and #anchors)."""
+    refs = re.findall(r'(?:src|href)\s*=\s*"([^"]*)"', html) + re.findall(r"url\(([^)]*)\)", html)
+    return [r for r in refs if not r.startswith(("data:", "#"))]
+
+
+def test_a_page_embeds_its_images_escapes_text_and_links_only_its_own_sections():
+    img = page.image(np.zeros((4, 4, 3), np.float32), "a <b> & c")
+    html = page.document("t", [("one", "One", img + page.table(["x", "y"], [["<i>", float("nan")], ["z", 1.25]]))])
+    assert 'src="data:image/png;base64,' in html and "a &lt;b&gt; &amp; c" in html
+    assert "&lt;i&gt;" in html and "&ndash;" in html and "1.25" in html
+    assert '<section id="one">' in html and '<a href="#one">' in html and external_loads(html) == []
+
+
+def test_charts_are_inline_svg_and_the_dvc_template_carries_vega_itself():
+    svg = charts.line_chart([{"step": s, "value": 1.0 / (s + 1), "term": "mano"} for s in range(5)], "step", "value",
+                            "term", "full", log_y=True)
+    assert svg.startswith("<svg") and "mano" in svg and external_loads(svg) == []
+    template = charts.dvc_plots_template()
+    assert "{plot_divs}" in template and "window.vegaEmbed" in template
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", template, flags=re.S)  # the bundle's own code aside
+    assert "<script src" not in template and external_loads(markup) == []
+
+
+def test_results_rows_put_each_variant_and_baseline_beside_the_ground_truth():
+    metrics = {"full": {"results": {"model/test": {"mje_cm": 4.0, "rre_deg": 40.0, "transl_cm": 5.0},
+                                    "mean/test": {"mje_cm": 5.0, "rre_deg": 50.0, "transl_cm": 6.0}},
+                        "inference_s_per_image_median": {"test": 0.01}}}
+    rate = {"contact_rate": 0.5, "hold_rate": 0.25, "trials": 4}
+    simulate = {f"{m}/{h}/test": rate for m in ("full/model", "full/mean", "ground_truth/ground_truth")
+                for h in sections.HANDS}
+    rows = sections.results_rows(metrics, simulate, "full")
+    assert [r[0] for r in rows] == ["full (model)", "mean grasp (baseline)", "retrieval grasp (baseline)",
+                                    "ground truth (ceiling)"]
+    assert rows[0][1:5] == [50.0, 25.0, 50.0, 25.0] and rows[0][5:8] == [4.0, 40.0, 5.0] and rows[0][9] == 0.01
+    assert rows[2][1] is None and rows[2][5] is None  # no retrieval results given
