@@ -49,7 +49,7 @@ class SoftHandSettings:
     moment_arm: float = 0.015  # m
     tilt_deg: float = 5.0
     opposition_deg: float = 90.0  # the thumb knuckle's turn at full synergy when nothing blocks it (its range)
-    spread_deg: float = 8.0  # each side finger's abduction at rest; the synergy brings it to 0 (parallel)
+    spread_deg: float = 5.0  # each side finger's abduction at rest (not in the URDF); the synergy brings it to 0
     knuckle_stiffness: float = 0.6  # N m / rad of the thumb knuckle's and the abduction hinges' springs
     max_withdraw: float = 0.04  # m the open hand may be moved back along its palm normal to clear the object
 
