@@ -84,17 +84,18 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     predicted = set(pq.read_table(tmp_path / "data/predictions/full.parquet").column("method").to_pylist())
     assert set(trials.column("method").to_pylist()) == {"ground_truth"} | predicted
     assert "ground_truth/ground_truth/mano_capsule/all" in json.loads((tmp_path / "metrics/simulate.json").read_text())
-    _check_report(tmp_path / "data/report/index.html", objects.num_rows)
+    _check_report(tmp_path / "data/report/index.html", objects.num_rows, bool(predicted))
     _check_plots_and_metrics(tmp_path, dvc)
     second = _run(dvc + ["repro"], tmp_path)
     assert "Running stage" not in second and "up to date" in second
 
 
-def _check_report(path: Path, objects: int) -> None:
+def _check_report(path: Path, objects: int, predictions: bool) -> None:
     html = path.read_text()
     for anchor in ("dataset", "gallery", "hand", "training", "results", "simulation"):
         assert f'<section id="{anchor}">' in html
-    assert html.count('<div class="object">') == objects and "input image" in html and "predicted (3DGS)" in html
+    assert html.count('<div class="object">') == objects and "input image" in html and "ground truth (3DGS)" in html
+    assert ("predicted (3DGS)" in html) == predictions
     assert "The paper's Table I" in html and "ground truth (ceiling)" in html and html.count("<svg") >= 3
     assert "softhand: ground_truth/ground_truth" in html  # a MuJoCo snapshot
     assert external_loads(html) == [] and "<script" not in html
