@@ -141,4 +141,5 @@ simulate:
 report:
   out_file: data/report/index.html  # one self-contained page: images embedded, plots as inline SVG
   snapshots: 4                  # MuJoCo trial snapshots (per hand: a ground-truth success, a model failure)
+  gallery_objects: 24           # objects in the gallery at most (test and zero-shot first); the tables hold all
   backend: auto                 # 3DGS rasteriser of the gallery's grasp renders: auto | cpu | gsplat | reference

@@ -32,7 +32,8 @@ def main(argv: list[str] | None = None) -> None:
     physics, protocol = settings_from(sim)
     sheet_dirs = [dirs["splats"], *sorted((Path(params["shards"]["dir"]) / "fit_objects").glob("shard-*"))]
     html = report_html(run, hand_from_params(params["hand"]), dirs["hand"], [d / "side_by_side" for d in sheet_dirs],
-                       Path.cwd(), sim["baselines_from"], int(p["snapshots"]), physics, protocol, p["backend"])
+                       Path.cwd(), sim["baselines_from"], int(p["snapshots"]), physics, protocol, p["backend"],
+                       int(p["gallery_objects"]))
     out = Path(p["out_file"])
     atomic.write_text(out, html)
     log.info("report: %d objects, %d trials, %.1f MB", len(run.objects), len(run.trials), len(html) / 1e6)

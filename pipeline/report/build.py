@@ -86,14 +86,21 @@ def snapshot_cases(run: RunOutputs, truth: dict, predicted: dict, variant: str, 
     return picks[:count]
 
 
+def gallery_objects(objects: list[dict], count: int) -> list[dict]:
+    """At most count objects for the gallery, the test and zero-shot ones first, in id order."""
+    picked = sorted(objects, key=lambda o: (o["split"] == "train", o["object_id"]))[:max(0, count)]
+    return sorted(picked, key=lambda o: o["object_id"])
+
+
 def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: list[Path], base: Path,
                 baselines_from: str, snapshots: int, physics: Physics, protocol: Protocol,
-                backend: str = "auto") -> str:
-    """The whole self-contained report page."""
+                backend: str = "auto", gallery: int = 24) -> str:
+    """The whole self-contained report page; its gallery shows at most gallery objects."""
     truth, predicted = _grasps(run, baselines_from)
-    chosen = choose_grasps(run.objects, truth, predicted)
+    shown = gallery_objects(run.objects, gallery)
+    chosen = choose_grasps(shown, truth, predicted)
     grasp_images, note = gallery_renders(run, asset, hand_dir / "hand.ply", chosen, truth, predicted, base, backend)
-    sheets = {o["object_id"]: d / f"{o['object_id']}.png" for d in sheet_dirs for o in run.objects
+    sheets = {o["object_id"]: d / f"{o['object_id']}.png" for d in sheet_dirs for o in shown
               if (d / f"{o['object_id']}.png").is_file()}
     try:
         shots = renders.trial_snapshots(TrialRunner(asset, physics, protocol),
@@ -103,10 +110,12 @@ def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: l
         shots, shot_note = [], f"<p class=\"note\">No trial snapshots: MuJoCo could not render ({page.text(exc)}).</p>"
     hand_images = [(hand_dir / "side_by_side.png", "held-out hand views: ground truth / 3DGS"),
                    (hand_dir / "grasp_check.png", "grasp views: ground truth / hand + object 3DGS")]
-    gallery = sections.gallery_section(run.objects, run.views, run.splats, sheets, chosen, grasp_images, base)
+    figures = sections.gallery_section(shown, run.views, run.splats, sheets, chosen, grasp_images, base)
+    if len(shown) < len(run.objects):
+        figures = f"<p class=\"note\">{len(shown)} of {len(run.objects)} objects (report.gallery_objects).</p>" + figures
     return page.document("grasplat report", [
         ("dataset", "Dataset", sections.dataset_section(run.objects, run.grasps, run.views, run.rejects)),
-        ("gallery", "Gallery", (f"<p class=\"note\">{page.text(note)}</p>" if note else "") + gallery),
+        ("gallery", "Gallery", (f"<p class=\"note\">{page.text(note)}</p>" if note else "") + figures),
         ("hand", "Hand model", sections.hand_section(run.hand_fit, run.grasp_check, hand_images)),
         ("training", "Training curves", sections.training_section(run.curves)),
         ("results", "Results (Table I)", sections.results_section(run.metrics, run.simulate, baselines_from)),

@@ -96,7 +96,7 @@ def _rate(simulate: dict, key: str, rule: str) -> float | None:
 
 def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) -> list[list[object]]:
     """Table I of this run: per variant and baseline (and ground truth), grasp accuracy under both rules
-    and both hands on the test split, MJE, RRE, translation error, zero-shot accuracy and inference time."""
+    and both hands on the test split, MJE, RRE, translation error, zero-shot accuracy and inference (ms)."""
     entries = [(f"{v} (model)", v, "model") for v in metrics]
     entries += [(f"{m} grasp (baseline)", baselines_from, m) for m in ("mean", "retrieval")
                 if baselines_from in metrics]
@@ -108,7 +108,8 @@ def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) 
                  for rule in ("contact", "hold")]
         seconds = m.get("inference_s_per_image_median", {}).get("test") if method == "model" else None
         rows.append([label, *rates, result.get("mje_cm"), result.get("rre_deg"), result.get("transl_cm"),
-                     _rate(simulate, f"{variant}/{method}/softhand/zeroshot", "contact"), seconds])
+                     _rate(simulate, f"{variant}/{method}/softhand/zeroshot", "contact"),
+                     None if seconds is None else 1000.0 * seconds])
     gt = [_rate(simulate, f"ground_truth/ground_truth/{hand}/test", rule) for hand in HANDS
           for rule in ("contact", "hold")]
     rows.append(["ground truth (ceiling)", *gt, 0.0, 0.0, 0.0,
@@ -120,7 +121,7 @@ def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: st
     """This run's Table I next to the paper's, labelled as a different dataset and hand model."""
     header = ["method", "SoftHand-like: contact rule %", "SoftHand-like: hold rule %", "MANO-capsule: contact rule %",
               "MANO-capsule: hold rule %", "MJE (cm)", "RRE (deg)", "translation (cm)",
-              "zero-shot: SoftHand-like contact %", "inference (s/image)"]
+              "zero-shot: SoftHand-like contact %", "inference (ms/image)"]
     ours = table(header, results_rows(metrics, simulate, baselines_from), digits=2)
     paper = table(["method", "grasp accuracy %", "MJE (cm)", "RRE (deg)", "translation (cm)", "YCB grasp accuracy %",
                    "time (s)"], [list(r) for r in PAPER_TABLE_I])

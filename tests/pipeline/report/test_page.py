@@ -39,5 +39,13 @@ def test_results_rows_put_each_variant_and_baseline_beside_the_ground_truth():
     rows = sections.results_rows(metrics, simulate, "full")
     assert [r[0] for r in rows] == ["full (model)", "mean grasp (baseline)", "retrieval grasp (baseline)",
                                     "ground truth (ceiling)"]
-    assert rows[0][1:5] == [50.0, 25.0, 50.0, 25.0] and rows[0][5:8] == [4.0, 40.0, 5.0] and rows[0][9] == 0.01
+    assert rows[0][1:5] == [50.0, 25.0, 50.0, 25.0] and rows[0][5:8] == [4.0, 40.0, 5.0] and rows[0][9] == 10.0
     assert rows[2][1] is None and rows[2][5] is None  # no retrieval results given
+
+
+def test_the_gallery_caps_its_objects_keeping_test_and_zero_shot_ones_first():
+    from pipeline.report.build import gallery_objects
+
+    objects = [{"object_id": f"o{k}", "split": s} for k, s in enumerate(["train", "test", "train", "zeroshot"])]
+    assert [o["object_id"] for o in gallery_objects(objects, 3)] == ["o0", "o1", "o3"]
+    assert len(gallery_objects(objects, 24)) == 4
