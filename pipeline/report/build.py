@@ -112,7 +112,8 @@ def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: l
                    (hand_dir / "grasp_check.png", "grasp views: ground truth / hand + object 3DGS")]
     figures = sections.gallery_section(shown, run.views, run.splats, sheets, chosen, grasp_images, base)
     if len(shown) < len(run.objects):
-        figures = f"<p class=\"note\">{len(shown)} of {len(run.objects)} objects (report.gallery_objects).</p>" + figures
+        cap = f"{len(shown)} of {len(run.objects)} objects (report.gallery_objects)"
+        figures = f'<p class="note">{cap}.</p>' + figures
     return page.document("grasplat report", [
         ("dataset", "Dataset", sections.dataset_section(run.objects, run.grasps, run.views, run.rejects)),
         ("gallery", "Gallery", (f"<p class=\"note\">{page.text(note)}</p>" if note else "") + figures),
