@@ -4,11 +4,10 @@ stay where they are, and the merged tables point at them."""
 from __future__ import annotations
 
 import logging
-import shutil
 import sys
 from pathlib import Path
 
-from pipeline import shards
+from pipeline import atomic, shards
 from stages._cli import stage_params
 
 log = logging.getLogger("grasplat.shards")
@@ -29,7 +28,7 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"shards failed: missing {exc}") from None
     counts = shards.merge_files(dirs, TABLES[stage], out)
     for name in FIRST_SHARD_ONLY[stage]:
-        shutil.copyfile(dirs[0] / name, out / name)
+        atomic.write_bytes(out / name, (dirs[0] / name).read_bytes())
     log.info("shards %s: %d shards -> %s (%s)", stage, len(dirs), out,
              ", ".join(f"{name}: {n} rows" for name, n in counts.items()))
 
