@@ -74,10 +74,13 @@ def main(argv: list[str] | None = None) -> None:
     s = settings_from(p)
     train_e = e.subset(split.train)
     grasp_views = load_grasp_views(views, train_e.grasp_ids, s.render_size, base) if s.photometric else None
-    world = init_world()  # several ranks under torchrun; each trains on its share, rank 0 writes
+    world = init_world()  # several ranks under torchrun; each trains on its share (its GPU if any), rank 0 writes
+    dev = world.device
     try:
-        history = _train_ranked(world, model, train_e, inputs, grasp_views, hand, objects, HandLayer(asset), s,
-                                out, Path(p["live_dir"]) / p["variant"], choice.frozen)
+        history = _train_ranked(world, model.to(dev), train_e.to(dev), inputs.to(dev),
+                                grasp_views.to(dev) if grasp_views else None, hand.to(dev),
+                                {k: v.to(dev) for k, v in objects.items()}, HandLayer(asset).to(dev), s, out,
+                                Path(p["live_dir"]) / p["variant"], choice.frozen)
     finally:
         close_world(world)
     if not world.is_main:

@@ -34,6 +34,12 @@ class Examples:
     def __len__(self) -> int:
         return len(self.grasp_ids)
 
+    def to(self, device: str) -> "Examples":
+        """These examples with every tensor on device."""
+        return Examples(self.grasp_ids, self.object_ids,
+                        *(getattr(self, f).to(device) for f in ("images", "wrist_rot", "hand_pose", "betas", "transl",
+                                                                 "wrist_offset", "cam_to_object", "intrinsics")))
+
     def subset(self, index: list[int]) -> "Examples":
         pick = lambda t: t[index]  # noqa: E731
         return Examples([self.grasp_ids[i] for i in index], [self.object_ids[i] for i in index],
@@ -99,6 +105,11 @@ class GraspViews:
     images: dict[str, Tensor]  # grasp id -> [V, R, R, 3] at the loss's resolution
     viewmats: dict[str, Tensor]  # [V, 4, 4] world-to-camera
     Ks: dict[str, Tensor]  # [V, 3, 3] scaled to the loss's resolution
+
+    def to(self, device: str) -> "GraspViews":
+        """These views with every tensor on device."""
+        move = lambda d: {k: v.to(device) for k, v in d.items()}  # noqa: E731
+        return GraspViews(move(self.images), move(self.viewmats), move(self.Ks))
 
 
 def load_grasp_views(views: pa.Table, grasp_ids: list[str], size: int, base: Path) -> GraspViews:

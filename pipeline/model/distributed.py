@@ -13,25 +13,31 @@ from torch import Tensor, nn
 
 @dataclass(frozen=True)
 class World:
-    """This process's rank among size training processes."""
+    """This process's rank among size training processes, and the device it trains on."""
 
     rank: int = 0
     size: int = 1
+    device: str = "cpu"
 
     @property
     def is_main(self) -> bool:
         return self.rank == 0
 
 
-def init_world(backend: str = "gloo") -> World:
-    """Join torchrun's process group (RANK, WORLD_SIZE, MASTER_ADDR in the environment); a single process when
-    WORLD_SIZE is absent or 1."""
+def init_world(backend: str | None = None) -> World:
+    """Join torchrun's process group (RANK, WORLD_SIZE, LOCAL_RANK, MASTER_ADDR in the environment): on a CUDA
+    machine each rank takes GPU LOCAL_RANK over NCCL, else the CPU over gloo. A single process (WORLD_SIZE absent
+    or 1) trains on the CPU, as without torchrun."""
     size = int(os.environ.get("WORLD_SIZE", "1"))
     if size <= 1:
         return World()
+    cuda = torch.cuda.is_available() and backend != "gloo"
+    device = f"cuda:{int(os.environ.get('LOCAL_RANK', '0'))}" if cuda else "cpu"
+    if cuda:
+        torch.cuda.set_device(device)
     if not dist.is_initialized():
-        dist.init_process_group(backend=backend)
-    return World(rank=dist.get_rank(), size=dist.get_world_size())
+        dist.init_process_group(backend=backend or ("nccl" if cuda else "gloo"))
+    return World(rank=dist.get_rank(), size=dist.get_world_size(), device=device)
 
 
 def close_world(world: World) -> None:
@@ -51,7 +57,10 @@ def rank_share(order: Tensor, world: World) -> Tensor:  # [N] -> [ceil(N / size)
 
 def wrap(model: nn.Module, world: World) -> nn.Module:
     """model in DistributedDataParallel when there are several ranks (it averages the gradients)."""
-    return nn.parallel.DistributedDataParallel(model) if world.size > 1 else model
+    if world.size <= 1:
+        return model
+    ids = [torch.device(world.device).index] if world.device.startswith("cuda") else None
+    return nn.parallel.DistributedDataParallel(model, device_ids=ids)
 
 
 def all_ranks_sum(values: dict[str, float], world: World) -> dict[str, float]:
@@ -59,6 +68,6 @@ def all_ranks_sum(values: dict[str, float], world: World) -> dict[str, float]:
     if world.size <= 1:
         return values
     keys = sorted(values)
-    t = torch.tensor([values[k] for k in keys], dtype=torch.float64)
+    t = torch.tensor([values[k] for k in keys], dtype=torch.float64, device=world.device)
     dist.all_reduce(t)
     return dict(zip(keys, t.tolist()))

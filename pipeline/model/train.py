@@ -86,7 +86,7 @@ def photometric(p: Prediction, e: Examples, index: Tensor, views: GraspViews, ha
     targets = torch.stack([views.images[g][k] for g, k in zip(gids, picks)])
     out = render_scene(hand, layer, layer.faces, rot, p.joint_rots, e.betas[index], transl,
                        [objects[e.object_ids[i]] for i in index], None, viewmats, Ks, s.render_size, s.render_size,
-                       torch.ones(3), s.backend)
+                       torch.ones(3, device=targets.device), s.backend)
     return image_loss(out.rgb[:, 0], targets)
 
 
