@@ -53,7 +53,7 @@ fit_objects:
   out_dir: data/splats          # objects/<id>.ply, splats.parquet, rejects.parquet, side_by_side/<id>.png
   gaussians: 8000               # initial Gaussians per object, on the mesh surface (densification adds more)
   sh_degree: 2                  # colour SH degree, 0-3
-  iterations: 700               # optimiser steps per object, one random training view each
+  iterations: 600               # optimiser steps per object, one random training view each
   backend: auto                 # rasteriser: auto (gsplat on CUDA, else the C++ CPU kernel) | cpu | gsplat | reference
   seed: 0
   only: []                      # object ids to fit; empty fits all

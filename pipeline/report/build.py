@@ -64,6 +64,7 @@ def gallery_renders(run: RunOutputs, asset: HandAsset, hand_ply: Path, chosen: d
             obj = Gaussians.from_splats(read_ply(plys[oid]))
             out[oid] = renders.grasp_renders(asset, hand, obj, first_view[gid], cases, base, backend)
         except RENDER_ERRORS as exc:
+            log.warning("report: no 3DGS renders of %s (%s)", oid, exc)
             failed.append(f"{oid}: {exc}")
     return out, ("3DGS grasp renders failed for " + "; ".join(failed)) if failed else ""
 
@@ -107,6 +108,7 @@ def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: l
                                         snapshot_cases(run, truth, predicted, baselines_from, snapshots, base))
         shot_note = ""
     except RENDER_ERRORS as exc:
+        log.warning("report: no trial snapshots, MuJoCo could not render (%s)", exc)
         shots, shot_note = [], f"<p class=\"note\">No trial snapshots: MuJoCo could not render ({page.text(exc)}).</p>"
     hand_images = [(hand_dir / "side_by_side.png", "held-out hand views: ground truth / 3DGS"),
                    (hand_dir / "grasp_check.png", "grasp views: ground truth / hand + object 3DGS")]
