@@ -42,10 +42,9 @@ make_venv() {
   if [ "$(cat .venv/.grasplat-installed 2>/dev/null)" != "$stamp" ]; then
     echo "setup: installing Python packages into .venv (torch first, so nothing pulls a CUDA build)"
     .venv/bin/python -m pip install -q --upgrade pip
-    # --no-compile: modules are byte-compiled when first imported, not all of them at install
-    .venv/bin/python -m pip install -q --no-compile "$TORCH_SPEC"
-    .venv/bin/python -m pip install -q --no-compile -r requirements.txt -c constraints.txt
-    .venv/bin/python -m pip install -q --no-compile --no-deps pyrender==0.1.45
+    .venv/bin/python -m pip install -q "$TORCH_SPEC"
+    .venv/bin/python -m pip install -q -r requirements.txt -c constraints.txt
+    .venv/bin/python -m pip install -q --no-deps pyrender==0.1.45
     echo "$stamp" > .venv/.grasplat-installed
   fi
 }

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+from contextlib import nullcontext
 from pathlib import Path
 
 from torch import Tensor
@@ -42,9 +43,8 @@ def _train_ranked(world: World, model: GraspRegressor, e: Examples, inputs: Tens
     """train() with a DVCLive logger on rank 0 only."""
     from dvclive import Live
 
-    if not world.is_main:
-        return train(model, e, inputs, views, hand, objects, layer, s, out / "checkpoint.pt", None, cached, world)
-    with Live(dir=str(live_dir), save_dvc_exp=False, dvcyaml=None) as live:
+    logger = Live(dir=str(live_dir), save_dvc_exp=False, dvcyaml=None) if world.is_main else nullcontext()
+    with logger as live:
         return train(model, e, inputs, views, hand, objects, layer, s, out / "checkpoint.pt", live, cached, world)
 
 
