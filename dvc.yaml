@@ -3,18 +3,28 @@ stages:
   synthesize:
     cmd: python -m stages.synthesize
     deps:
-      - stages/synthesize.py
+      - stages/__init__.py
       - stages/_cli.py
-      - pipeline/objects
+      - stages/synthesize.py
+      - pipeline/__init__.py
+      - pipeline/atomic.py
+      - pipeline/camera.py
+      - pipeline/executor.py
       - pipeline/grasp
       - pipeline/hand
+      - pipeline/ids.py
       - pipeline/ingest
-      - pipeline/sim
-      - pipeline/camera.py
-      - pipeline/preview.py
-      - pipeline/tables.py
-      - pipeline/atomic.py
+      - pipeline/model/__init__.py
+      - pipeline/model/data.py
+      - pipeline/objects
       - pipeline/params.py
+      - pipeline/preview.py
+      - pipeline/render/__init__.py
+      - pipeline/render/skin.py
+      - pipeline/safe_pickle.py
+      - pipeline/shards.py
+      - pipeline/sim
+      - pipeline/tables.py
     params:
       - hand
       - synthesize
@@ -24,15 +34,20 @@ stages:
   ingest:
     cmd: python -m stages.ingest
     deps:
-      - stages/ingest.py
+      - stages/__init__.py
       - stages/_cli.py
-      - pipeline/ingest
-      - pipeline/hand
-      - pipeline/camera.py
-      - pipeline/tables.py
-      - pipeline/safe_pickle.py
+      - stages/ingest.py
+      - pipeline/__init__.py
       - pipeline/atomic.py
+      - pipeline/camera.py
+      - pipeline/executor.py
+      - pipeline/hand
+      - pipeline/ids.py
+      - pipeline/ingest
       - pipeline/params.py
+      - pipeline/safe_pickle.py
+      - pipeline/shards.py
+      - pipeline/tables.py
       - ${synthesize.out_dir}
     params:
       - hand
@@ -44,17 +59,22 @@ stages:
     do:
       cmd: python -m stages.render render.shard=${item} render.out_dir=${shards.dir}/render/shard-${item}
       deps:
-        - stages/render.py
+        - stages/__init__.py
         - stages/_cli.py
-        - pipeline/render
-        - pipeline/hand
-        - pipeline/ingest
+        - stages/render.py
+        - pipeline/__init__.py
+        - pipeline/atomic.py
         - pipeline/camera.py
         - pipeline/executor.py
-        - pipeline/shards.py
+        - pipeline/hand
+        - pipeline/ids.py
+        - pipeline/ingest
+        - pipeline/params.py
         - pipeline/preview.py
+        - pipeline/render
+        - pipeline/safe_pickle.py
+        - pipeline/shards.py
         - pipeline/tables.py
-        - pipeline/atomic.py
         - ${ingest.out_dir}
         - ${synthesize.out_dir}
       params:
@@ -66,7 +86,16 @@ stages:
   render_merge:
     cmd: python -m stages.shards render
     deps:
+      - stages/__init__.py
+      - stages/_cli.py
       - stages/shards.py
+      - pipeline/__init__.py
+      - pipeline/atomic.py
+      - pipeline/executor.py
+      - pipeline/hand
+      - pipeline/ids.py
+      - pipeline/params.py
+      - pipeline/safe_pickle.py
       - pipeline/shards.py
       - pipeline/tables.py
       - ${shards.dir}/render
@@ -79,17 +108,24 @@ stages:
     do:
       cmd: python -m stages.fit_objects fit_objects.shard=${item} fit_objects.out_dir=${shards.dir}/fit_objects/shard-${item}
       deps:
-        - stages/fit_objects.py
+        - stages/__init__.py
         - stages/_cli.py
-        - pipeline/splat
-        - pipeline/ingest
-        - pipeline/render/images.py
-        - pipeline/executor.py
-        - pipeline/shards.py
-        - pipeline/preview.py
-        - pipeline/tables.py
+        - stages/fit_objects.py
+        - pipeline/__init__.py
         - pipeline/atomic.py
+        - pipeline/camera.py
+        - pipeline/executor.py
+        - pipeline/hand
+        - pipeline/ids.py
+        - pipeline/ingest
         - pipeline/params.py
+        - pipeline/preview.py
+        - pipeline/render/__init__.py
+        - pipeline/render/images.py
+        - pipeline/safe_pickle.py
+        - pipeline/shards.py
+        - pipeline/splat
+        - pipeline/tables.py
         - ${ingest.out_dir}
         - ${render.out_dir}
         - ${shards.dir}/render
@@ -101,7 +137,16 @@ stages:
   fit_objects_merge:
     cmd: python -m stages.shards fit_objects
     deps:
+      - stages/__init__.py
+      - stages/_cli.py
       - stages/shards.py
+      - pipeline/__init__.py
+      - pipeline/atomic.py
+      - pipeline/executor.py
+      - pipeline/hand
+      - pipeline/ids.py
+      - pipeline/params.py
+      - pipeline/safe_pickle.py
       - pipeline/shards.py
       - pipeline/tables.py
       - ${shards.dir}/fit_objects
@@ -112,16 +157,25 @@ stages:
   fit_hand:
     cmd: python -m stages.fit_hand
     deps:
-      - stages/fit_hand.py
+      - stages/__init__.py
       - stages/_cli.py
-      - pipeline/handsplat
-      - pipeline/splat
-      - pipeline/hand
-      - pipeline/render/images.py
-      - pipeline/preview.py
-      - pipeline/tables.py
+      - stages/fit_hand.py
+      - pipeline/__init__.py
       - pipeline/atomic.py
+      - pipeline/camera.py
+      - pipeline/executor.py
+      - pipeline/hand
+      - pipeline/handsplat
+      - pipeline/ids.py
+      - pipeline/ingest
       - pipeline/params.py
+      - pipeline/preview.py
+      - pipeline/render/__init__.py
+      - pipeline/render/images.py
+      - pipeline/safe_pickle.py
+      - pipeline/shards.py
+      - pipeline/splat
+      - pipeline/tables.py
       - ${ingest.out_dir}
       - ${render.out_dir}
       - ${fit_objects.out_dir}
@@ -134,10 +188,22 @@ stages:
   collision:
     cmd: python -m stages.collision
     deps:
-      - stages/collision.py
+      - stages/__init__.py
       - stages/_cli.py
-      - pipeline/sim/collision.py
+      - stages/collision.py
+      - pipeline/__init__.py
+      - pipeline/atomic.py
+      - pipeline/camera.py
+      - pipeline/executor.py
+      - pipeline/hand
+      - pipeline/ids.py
       - pipeline/ingest
+      - pipeline/params.py
+      - pipeline/safe_pickle.py
+      - pipeline/shards.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/collision.py
+      - pipeline/tables.py
       - ${ingest.out_dir}
       - ${synthesize.report_dir}
     params:
@@ -156,12 +222,34 @@ stages:
         python -m stages.train train.variant=${key} train.photometric=${item.photometric}
         train.input_size=${item.input_size} train.stride=${item.stride} train.pose_transl=${item.pose_transl}
       deps:
-        - stages/train.py
+        - stages/__init__.py
         - stages/_cli.py
-        - pipeline/model
-        - pipeline/handsplat
-        - pipeline/splat
+        - stages/train.py
+        - pipeline/__init__.py
+        - pipeline/atomic.py
+        - pipeline/camera.py
+        - pipeline/executor.py
         - pipeline/hand
+        - pipeline/handsplat/__init__.py
+        - pipeline/handsplat/binding.py
+        - pipeline/handsplat/model.py
+        - pipeline/handsplat/scene.py
+        - pipeline/ids.py
+        - pipeline/model
+        - pipeline/params.py
+        - pipeline/safe_pickle.py
+        - pipeline/shards.py
+        - pipeline/splat/__init__.py
+        - pipeline/splat/brute.py
+        - pipeline/splat/cpu.py
+        - pipeline/splat/csrc
+        - pipeline/splat/gaussians.py
+        - pipeline/splat/losses.py
+        - pipeline/splat/ply.py
+        - pipeline/splat/reference.py
+        - pipeline/splat/render.py
+        - pipeline/splat/sh.py
+        - pipeline/tables.py
         - ${ingest.out_dir}
         - ${render.out_dir}
         - ${fit_objects.out_dir}
@@ -184,9 +272,36 @@ stages:
     do:
       cmd: python -m stages.evaluate evaluate.variant=${item}
       deps:
-        - stages/evaluate.py
+        - stages/__init__.py
         - stages/_cli.py
-        - pipeline/model
+        - stages/evaluate.py
+        - pipeline/__init__.py
+        - pipeline/atomic.py
+        - pipeline/camera.py
+        - pipeline/executor.py
+        - pipeline/hand
+        - pipeline/handsplat/__init__.py
+        - pipeline/handsplat/binding.py
+        - pipeline/handsplat/model.py
+        - pipeline/ids.py
+        - pipeline/model/__init__.py
+        - pipeline/model/backbone.py
+        - pipeline/model/checkpoints.py
+        - pipeline/model/data.py
+        - pipeline/model/denoiser.py
+        - pipeline/model/experiment.py
+        - pipeline/model/head.py
+        - pipeline/model/metrics.py
+        - pipeline/model/regressor.py
+        - pipeline/model/vit.py
+        - pipeline/params.py
+        - pipeline/safe_pickle.py
+        - pipeline/shards.py
+        - pipeline/splat/__init__.py
+        - pipeline/splat/gaussians.py
+        - pipeline/splat/ply.py
+        - pipeline/splat/sh.py
+        - pipeline/tables.py
         - ${ingest.out_dir}
         - ${render.out_dir}
         - ${shards.dir}/render
@@ -203,11 +318,31 @@ stages:
   simulate:
     cmd: python -m stages.simulate
     deps:
-      - stages/simulate.py
+      - stages/__init__.py
       - stages/_cli.py
-      - pipeline/sim
+      - stages/simulate.py
+      - pipeline/__init__.py
+      - pipeline/atomic.py
+      - pipeline/camera.py
+      - pipeline/executor.py
+      - pipeline/grasp/__init__.py
+      - pipeline/grasp/surface.py
       - pipeline/hand
+      - pipeline/ids.py
+      - pipeline/ingest
+      - pipeline/model/__init__.py
       - pipeline/model/data.py
+      - pipeline/params.py
+      - pipeline/safe_pickle.py
+      - pipeline/shards.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/capsule_hand.py
+      - pipeline/sim/collision.py
+      - pipeline/sim/dataset.py
+      - pipeline/sim/scene.py
+      - pipeline/sim/softhand.py
+      - pipeline/sim/trial.py
+      - pipeline/tables.py
       - ${ingest.out_dir}
       - ${render.out_dir}
       - ${collision.out_dir}
@@ -223,14 +358,41 @@ stages:
   report:
     cmd: python -m stages.report
     deps:
+      - stages/__init__.py
+      - stages/_cli.py
       - stages/report.py
       - stages/simulate.py
-      - stages/_cli.py
-      - pipeline/report
-      - pipeline/sim
-      - pipeline/handsplat
-      - pipeline/splat
+      - pipeline/__init__.py
+      - pipeline/atomic.py
+      - pipeline/camera.py
+      - pipeline/executor.py
+      - pipeline/grasp/__init__.py
+      - pipeline/grasp/surface.py
       - pipeline/hand
+      - pipeline/handsplat/__init__.py
+      - pipeline/handsplat/binding.py
+      - pipeline/handsplat/model.py
+      - pipeline/handsplat/scene.py
+      - pipeline/ids.py
+      - pipeline/ingest
+      - pipeline/model/__init__.py
+      - pipeline/model/data.py
+      - pipeline/params.py
+      - pipeline/preview.py
+      - pipeline/render/__init__.py
+      - pipeline/render/images.py
+      - pipeline/report
+      - pipeline/safe_pickle.py
+      - pipeline/shards.py
+      - pipeline/sim/__init__.py
+      - pipeline/sim/capsule_hand.py
+      - pipeline/sim/collision.py
+      - pipeline/sim/dataset.py
+      - pipeline/sim/scene.py
+      - pipeline/sim/softhand.py
+      - pipeline/sim/trial.py
+      - pipeline/splat
+      - pipeline/tables.py
       - ${synthesize.report_dir}
       - ${ingest.out_dir}
       - ${render.out_dir}

@@ -28,7 +28,8 @@ COUNTS = (2_000, 10_000, 50_000)
 SIZES = (64, 128, 256)
 
 
-def _scene(count: int, size: int) -> tuple[list[torch.Tensor], torch.Tensor, torch.Tensor]:
+def shell_scene(count: int, size: int) -> tuple[list[torch.Tensor], torch.Tensor, torch.Tensor]:
+    """Gaussians [count] on an 8 cm shell (SH degree 3); the camera [1, 4, 4] 35 cm away, intrinsics [1, 3, 3]."""
     g = torch.Generator().manual_seed(count)
     radius = 0.08
     dirs = torch.nn.functional.normalize(torch.randn(count, 3, generator=g), dim=-1)
@@ -49,7 +50,7 @@ def _rss_mb() -> float:
 
 def measure(backend: str, count: int, size: int) -> dict:
     """Seconds per forward and per forward+backward, and peak memory in MB, in this process."""
-    params, view, K = _scene(count, size)
+    params, view, K = shell_scene(count, size)
     base = _rss_mb()
     repeats = 2 if backend == "reference" and count * size > 10_000 * 128 else 5
 

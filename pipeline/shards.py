@@ -3,17 +3,16 @@ moves few), and the shards' tables merged back into one."""
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import pyarrow as pa
 
-from pipeline import tables
+from pipeline import ids, tables
 
 
 def shard_of(object_id: str, count: int) -> int:
     """The shard (0 .. count-1) an object belongs to."""
-    return int(hashlib.sha256(object_id.encode()).hexdigest()[:16], 16) % count
+    return ids.stable_hash(object_id) % count
 
 
 def objects_of(object_ids: list[str], index: int, count: int) -> list[str]:
@@ -34,9 +33,7 @@ def shard_dirs(root: Path, count: int) -> list[Path]:
 
 def merge(parts: list[pa.Table]) -> pa.Table:
     """One table from the shards' tables of one schema, sorted by the schema's sort keys."""
-    table = pa.concat_tables(parts)
-    keys = table.schema.metadata[b"sort_by"].decode().split(",")
-    return table.sort_by([(k, "ascending") for k in keys]) if table.num_rows else table
+    return tables.sort_rows(pa.concat_tables(parts))
 
 
 def merge_files(dirs: list[Path], names: list[str], out: Path) -> dict[str, int]:

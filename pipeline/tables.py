@@ -260,8 +260,12 @@ def build_table(schema: pa.Schema, columns: dict[str, Any]) -> pa.Table:
             values = np.asarray(col, dtype=np.float32)
             col = fixed_list(values.reshape(len(values), field.type.list_size))
         arrays.append(pa.array(col, type=field.type) if not isinstance(col, pa.Array) else col)
-    table = pa.Table.from_arrays(arrays, schema=schema)
-    keys = schema.metadata[b"sort_by"].decode().split(",")
+    return sort_rows(pa.Table.from_arrays(arrays, schema=schema))
+
+
+def sort_rows(table: pa.Table) -> pa.Table:
+    """The table's rows sorted by its schema's sort keys."""
+    keys = table.schema.metadata[b"sort_by"].decode().split(",")
     return table.sort_by([(k, "ascending") for k in keys]) if table.num_rows else table
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 from dataclasses import dataclass, field
@@ -12,10 +11,9 @@ import numpy as np
 import pyarrow as pa
 from tqdm import tqdm
 
-from pipeline import camera, tables
+from pipeline import camera, ids, tables
 from pipeline.hand.asset import HandAsset
 from pipeline.ingest import graspxl, grasps, meshes, ycb
-from pipeline.objects.catalog import MARKER as EMBEDDED_MARKER
 
 log = logging.getLogger("grasplat.ingest")
 GRASP_RULE = "first frame at which the object's height exceeds its height at frame 0 by lift_threshold_m"
@@ -49,7 +47,7 @@ class IngestResult:
 
 def _check_synthesis_hand(root: Path | None, hand: HandAsset) -> None:
     """Warn when sequences grasplat synthesised with one hand model are read with another."""
-    marker = Path(root) / EMBEDDED_MARKER if root else None
+    marker = Path(root) / graspxl.EMBEDDED_MARKER if root else None
     if marker is None or not marker.is_file():
         return
     made_with = json.loads(marker.read_text()).get("hand_model_sha256")
@@ -60,7 +58,7 @@ def _check_synthesis_hand(root: Path | None, hand: HandAsset) -> None:
 
 def split_for(object_id: str, test_fraction: float) -> str:
     """'test' for a stable hash-chosen test_fraction of ids, else 'train'; unaffected by other objects."""
-    u = int(hashlib.sha256(object_id.encode()).hexdigest()[:16], 16) / 2**64
+    u = ids.stable_hash(object_id) / 2**64
     return "test" if u < test_fraction else "train"
 
 
@@ -89,7 +87,7 @@ def read_graspxl_objects(root: Path, test_fraction: float, base: Path, rejects: 
     entries, problems = graspxl.find_objects(root)
     for item, path, reason in problems:
         rejects.add("object", item, display_path(path, base), reason)
-    source = "embedded" if (Path(root) / EMBEDDED_MARKER).is_file() else "graspxl"
+    source = "embedded" if (Path(root) / graspxl.EMBEDDED_MARKER).is_file() else "graspxl"
     rows = []
     for e in tqdm(entries, desc="objects", unit="obj", disable=None):
         try:

@@ -15,6 +15,7 @@ SAFE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
 SEQUENCE_FILE = re.compile(r"^mano_(\d+)\.npy$")
 CONVENTIONS = ("original", "tabletop")
 FPS = 100.0
+EMBEDDED_MARKER = "grasplat_embedded.json"  # in a root the synthesiser wrote: its objects are "embedded"
 
 
 class SequenceError(ValueError):

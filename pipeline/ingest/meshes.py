@@ -13,6 +13,8 @@ import numpy as np
 import trimesh
 from PIL import Image
 
+from pipeline import ids
+
 MESH_SUFFIXES = (".obj", ".glb", ".gltf", ".ply", ".stl", ".off")
 MAX_TEXTURE_PIXELS = 8192 * 8192  # larger images are refused as decompression bombs
 
@@ -38,7 +40,7 @@ class MeshInfo:
 
 def fallback_color(object_id: str) -> np.ndarray:
     """Documented appearance of untextured meshes: a muted colour whose hue comes from the id's hash."""
-    hue = int(hashlib.sha256(object_id.encode()).hexdigest()[:8], 16) / 0xFFFFFFFF
+    hue = (ids.stable_hash(object_id) >> 32) / 0xFFFFFFFF
     return np.array(colorsys.hsv_to_rgb(hue, 0.35, 0.8))
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import os
 from dataclasses import dataclass
@@ -14,7 +13,7 @@ import torch
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from pipeline import camera, tables
+from pipeline import camera, ids, tables
 from pipeline.executor import map_ordered
 from pipeline.hand import HandLayer
 from pipeline.hand.asset import HandAsset
@@ -66,7 +65,7 @@ def input_cameras(grasp: dict, start_pose: tuple, count: int) -> list[tuple[str,
     """(kind, camera-to-object [4, 4]): the canonical input camera, then count - 1 jittered about the object,
     seeded by the grasp id."""
     c2w = input_camera_in_object_frame(grasp, *start_pose)
-    rng = np.random.default_rng(int(hashlib.sha256(grasp["sequence_id"].encode()).hexdigest()[:16], 16))
+    rng = np.random.default_rng(ids.stable_hash(grasp["sequence_id"]))
     return [("input", c2w)] + [("input_aug", camera.jitter_camera(c2w, np.zeros(3), rng)) for _ in range(count - 1)]
 
 

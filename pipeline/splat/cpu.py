@@ -1,6 +1,7 @@
-"""The C++ CPU compositor: built on first use by torch's extension builder, cached, wrapped for autograd.
+"""The C++ CPU kernels (projection and compositing): built on first use by torch's extension builder, cached,
+wrapped for autograd.
 
-The source (csrc/rasterize.cpp) is compiled with g++ and OpenMP through ninja the first time it is
+The sources (csrc/project.cpp, csrc/rasterize.cpp) are compiled with g++ and OpenMP through ninja the first time it is
 needed and cached under $TORCH_EXTENSIONS_DIR (default ~/.cache/torch_extensions); torch rebuilds it
 when the source changes. It registers torch ops under torch.ops.grasplat_splat.
 """
@@ -14,7 +15,9 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
-SOURCE = Path(__file__).parent / "csrc" / "rasterize.cpp"
+from pipeline.splat import brute
+
+SOURCES = [Path(__file__).parent / "csrc" / name for name in ("project.cpp", "rasterize.cpp")]
 
 
 class KernelUnavailable(RuntimeError):
@@ -30,10 +33,42 @@ def load_kernel() -> None:
         os.environ["PATH"] = ninja.BIN_DIR + os.pathsep + os.environ.get("PATH", "")
         from torch.utils import cpp_extension
 
-        cpp_extension.load(name="grasplat_splat_cpu", sources=[str(SOURCE)], extra_cflags=["-O3", "-fopenmp"],
-                           extra_ldflags=["-fopenmp"], is_python_module=False, verbose=False)
+        cpp_extension.load(name="grasplat_splat_cpu", sources=[str(path) for path in SOURCES],
+                           extra_cflags=["-O3", "-fopenmp"], extra_ldflags=["-fopenmp"], is_python_module=False,
+                           verbose=False)
     except (ImportError, OSError, RuntimeError) as err:
-        raise KernelUnavailable(f"cannot build {SOURCE.name} (needs g++ and the ninja package): {err}") from err
+        raise KernelUnavailable(f"cannot build the C++ kernels (needs g++ and the ninja package): {err}") from err
+
+
+class _Project(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, Ks: Tensor, width: int,
+                height: int, eps2d: float, near_plane: float) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        ctx.save_for_backward(means, quats, log_scales, viewmats, Ks)
+        ctx.settings = (width, height, eps2d, near_plane)
+        out = torch.ops.grasplat_splat.project_fwd(means, quats, log_scales, viewmats, Ks, width, height, eps2d,
+                                                   near_plane)
+        ctx.mark_non_differentiable(out[3])
+        return out
+
+    @staticmethod
+    def backward(ctx, v_means2d: Tensor, v_conics: Tensor, v_depths: Tensor, _v_valid: Tensor):
+        grads = torch.ops.grasplat_splat.project_bwd(*ctx.saved_tensors, *ctx.settings, v_means2d, v_conics, v_depths)
+        return (*grads, None, None, None, None, None, None)
+
+
+def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, Ks: Tensor, width: int, height: int,
+            eps2d: float = 0.3, near_plane: float = 0.01) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    """brute.project with the C++ kernel: screen means [C, N, 2], conics [C, N, 3], depths [C, N], valid [C, N].
+
+    Differentiable w.r.t. means, quats and log_scales; cameras that need gradients take brute.project.
+    """
+    if viewmats.requires_grad or Ks.requires_grad:
+        return brute.project(means, quats, log_scales, viewmats, Ks, width, height, eps2d, near_plane)
+    load_kernel()
+    dtype = means.dtype
+    return _Project.apply(means.contiguous(), quats.contiguous(), log_scales.contiguous(),
+                          viewmats.to(dtype).contiguous(), Ks.to(dtype).contiguous(), width, height, eps2d, near_plane)
 
 
 class _Composite(torch.autograd.Function):

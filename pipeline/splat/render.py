@@ -75,7 +75,8 @@ def render(means: Tensor, quats: Tensor, log_scales: Tensor, opacity_logits: Ten
                                                height)
     else:
         opac = torch.sigmoid(opacity_logits)
-        means2d, conics, depths, valid = project(means, quats, log_scales, viewmats, Ks, width, height)
+        projection = cpu.project if name == "cpu" else project
+        means2d, conics, depths, valid = projection(means, quats, log_scales, viewmats, Ks, width, height)
         colors = torch.cat([sh_colors(sh, means, viewmats), depths[..., None]], -1)
         radii = reference.screen_radii(means2d, conics, opac, valid, width, height)
         if name == "brute":

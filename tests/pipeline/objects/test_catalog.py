@@ -3,7 +3,8 @@ import hashlib
 import pytest
 import trimesh
 
-from pipeline.objects.catalog import MARKER, object_ids, write_catalog
+from pipeline.ingest.graspxl import EMBEDDED_MARKER
+from pipeline.objects.catalog import object_ids, write_catalog
 
 
 def _digest(root) -> dict:
@@ -37,4 +38,4 @@ def test_rewriting_replaces_its_own_catalog_only(tmp_path):
     (foreign / "object_dataset").mkdir(parents=True)
     with pytest.raises(FileExistsError):
         write_catalog(foreign, 1, seed=0)
-    assert (tmp_path / MARKER).is_file()
+    assert (tmp_path / EMBEDDED_MARKER).is_file()

@@ -1,6 +1,7 @@
 import pytest
 import torch
 
+from pipeline.splat import brute, cpu
 from pipeline.splat.render import render
 from tests.pipeline.splat.scenes import cameras, scene
 
@@ -58,6 +59,35 @@ def test_float32_kernel_matches_the_float64_oracle(case):
     for a, b in zip(kernel_grads, oracle_grads):
         if b.abs().sum() > 0:
             assert (a.double() - b).norm() / b.norm() < 1e-4
+
+
+@pytest.mark.parametrize("case", list(_edge_cases()), ids=lambda c: c[0])
+def test_fused_projection_matches_the_torch_projection(case):
+    _, params, width, height = case
+    views, Ks = cameras(width, height)
+    weights = [torch.rand(shape, generator=torch.Generator().manual_seed(3), dtype=torch.float64)
+               for shape in ((2, len(params[0]), 2), (2, len(params[0]), 3), (2, len(params[0])))]
+    results = []
+    for project in (cpu.project, brute.project):
+        inputs = [t.clone().requires_grad_() for t in params[:3]]
+        out = project(*inputs, views, Ks, width, height)
+        loss = sum((w * o).sum() for w, o in zip(weights, out[:3]))
+        results.append((out, torch.autograd.grad(loss, inputs) if loss.requires_grad else ()))
+    (fused, fused_grads), (oracle, oracle_grads) = results
+    assert torch.equal(fused[3], oracle[3])
+    for a, b in zip(fused[:3], oracle[:3]):
+        torch.testing.assert_close(a, b, atol=0, rtol=1e-12)
+    for a, b in zip(fused_grads, oracle_grads):
+        assert (a - b).norm() <= 1e-12 * b.norm()
+
+
+def test_fused_projection_gradients_match_finite_differences_and_cameras_with_gradients_fall_back():
+    params = [t.requires_grad_() for t in scene(6, seed=5)[:3]]
+    views, Ks = cameras(20, 16)
+    assert torch.autograd.gradcheck(lambda *p: cpu.project(*p, views, Ks, 20, 16)[:3], params)
+    moving = views.clone().requires_grad_()
+    cpu.project(*params, moving, Ks, 20, 16)[0].sum().backward()
+    assert moving.grad is not None and moving.grad.abs().sum() > 0
 
 
 def test_kernel_gradients_match_finite_differences():

@@ -23,3 +23,16 @@ def test_ssim_drops_with_noise_and_loss_is_differentiable():
     assert ssim(noisy, x).item() < 0.9
     photometric_loss(noisy, x).backward()
     assert torch.isfinite(noisy.grad).all() and noisy.grad.abs().sum() > 0
+
+
+def test_separable_ssim_equals_the_full_11x11_window():
+    g = torch.Generator().manual_seed(2)
+    a, b = (torch.rand(2, 30, 26, 3, generator=g, dtype=torch.float64) for _ in range(2))
+    x = torch.arange(11, dtype=torch.float64) - 5
+    w = torch.exp(-x**2 / (2 * 1.5**2))
+    window = (w[:, None] * w[None, :] / w.sum() ** 2).expand(3, 1, 11, 11)
+    conv = lambda t: torch.nn.functional.conv2d(t.permute(0, 3, 1, 2), window, padding=5, groups=3)  # noqa: E731
+    mx, my = conv(a), conv(b)
+    sxx, syy, sxy = conv(a * a) - mx**2, conv(b * b) - my**2, conv(a * b) - mx * my
+    full = ((2 * mx * my + 1e-4) * (2 * sxy + 9e-4)) / ((mx**2 + my**2 + 1e-4) * (sxx + syy + 9e-4))
+    torch.testing.assert_close(ssim(a, b), full.mean(dim=(1, 2, 3)), atol=1e-12, rtol=0)

@@ -1,0 +1,88 @@
+"""dvc.yaml lists, for every stage, each source file its command imports (so DVC reruns it when one changes)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import yaml
+
+from pipeline.splat import cpu
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA_FILES = {"pipeline/splat/cpu.py": [str(p.relative_to(ROOT)) for p in cpu.SOURCES]}  # compiled, not imported
+
+
+def _module_file(name: str) -> Path | None:
+    base = ROOT.joinpath(*name.split("."))
+    for candidate in (base / "__init__.py", base.with_suffix(".py")):
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def _imported_names(path: Path) -> set[str]:
+    package = path.relative_to(ROOT).parent.parts
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = list(package[: len(package) - node.level + 1]) if node.level else []
+            module = ".".join(base + ([node.module] if node.module else []))
+            names |= {module} | {f"{module}.{alias.name}" for alias in node.names}
+    return {n for n in names if n.split(".")[0] in ("pipeline", "stages")}
+
+
+def code_closure(module: str) -> set[str]:
+    """Repository paths of every file module needs: its imports (and their packages' __init__), recursively."""
+    seen: set[Path] = set()
+    todo = [_module_file(module)]
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        for name in _imported_names(path):
+            parts = name.split(".")
+            todo += [f for i in range(1, len(parts) + 1) if (f := _module_file(".".join(parts[:i]))) and f not in seen]
+    files = {str(p.relative_to(ROOT)) for p in seen}
+    return files | {d for f in files for d in DATA_FILES.get(f, [])}
+
+
+def stage_modules() -> dict[str, str]:
+    """Each dvc.yaml stage's name and the module its command runs."""
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    return {name: body.get("do", body)["cmd"].split("-m ")[1].split()[0] for name, body in stages.items()}
+
+
+def _code_deps(name: str) -> list[str]:
+    body = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"][name]
+    return [d for d in body.get("do", body)["deps"] if d.split("/")[0] in ("pipeline", "stages")]
+
+
+def _covered(path: str, deps: list[str]) -> bool:
+    return any(path == d or path.startswith(d.rstrip("/") + "/") for d in deps)
+
+
+def test_every_stage_depends_on_all_the_code_it_imports():
+    missing = {}
+    for name, module in stage_modules().items():
+        deps = _code_deps(name)
+        missing[name] = sorted(f for f in code_closure(module) if not _covered(f, deps))
+    assert not any(missing.values()), {k: v for k, v in missing.items() if v}
+
+
+def test_no_stage_depends_on_code_it_does_not_import():
+    unused = {}
+    for name, module in stage_modules().items():
+        needed = code_closure(module)
+        unused[name] = [d for d in _code_deps(name) if not any(_covered(f, [d]) for f in needed)]
+    assert not any(unused.values()), {k: v for k, v in unused.items() if v}
+
+
+def test_the_closure_follows_relative_lazy_and_package_imports():
+    closure = code_closure("stages.fit_objects")
+    assert {"stages/__init__.py", "stages/_cli.py", "pipeline/__init__.py", "pipeline/splat/__init__.py",
+            "pipeline/splat/csrc/project.cpp", "pipeline/splat/csrc/rasterize.cpp"} <= closure
+    assert "pipeline/report/page.py" not in closure
