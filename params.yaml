@@ -66,7 +66,7 @@ fit_hand:
   out_dir: data/hand_splat      # hand.ply, hand_fit.parquet, grasp_check.parquet, side_by_side.png, grasp_check.png
   per_face: 2                   # Gaussians per mesh face at the start (densification adds more, keeping the face)
   sh_degree: 1
-  iterations: 400               # the held-out pose: 32.2 dB at 400 steps, 32.8 at 600 (bar 28)
+  iterations: 400               # the held-out pose: 32.1 dB at 400 steps, 32.8 at 600 (bar 28)
   backend: auto                 # auto | cpu | gsplat | reference
   seed: 0
 collision:
