@@ -241,6 +241,7 @@ stages:
         - pipeline/shards.py
         - pipeline/splat/__init__.py
         - pipeline/splat/brute.py
+        - pipeline/splat/compressed.py
         - pipeline/splat/cpu.py
         - pipeline/splat/csrc
         - pipeline/splat/gaussians.py
@@ -298,6 +299,7 @@ stages:
         - pipeline/safe_pickle.py
         - pipeline/shards.py
         - pipeline/splat/__init__.py
+        - pipeline/splat/compressed.py
         - pipeline/splat/gaussians.py
         - pipeline/splat/ply.py
         - pipeline/splat/sh.py

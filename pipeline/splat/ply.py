@@ -1,11 +1,12 @@
 """Reading and writing 3DGS models in the INRIA PLY layout, readable by standard splat viewers.
 
-Layout: binary little-endian float32 properties x y z nx ny nz f_dc_0..2 f_rest_0..(3K-4) opacity
+Written layout: binary little-endian float32 properties x y z nx ny nz f_dc_0..2 f_rest_0..(3K-4) opacity
 scale_0..2 rot_0..3 (K = (degree + 1)^2 spherical-harmonic coefficients per channel; f_rest is
 channel-major), then any extra per-Gaussian properties (a face index, say). Opacity is a logit,
 scales are logs, rot is an unnormalised w, x, y, z quaternion; colour = 0.28209479 * SH0 + 0.5.
 Infinite opacity logits, which some real files hold, are clamped to +-OPACITY_LOGIT_LIMIT; NaN
-anywhere, or infinity elsewhere, is refused.
+anywhere, or infinity elsewhere, is refused. Read also: big-endian and ASCII files, elements before or after
+the vertex element, other property types, and SuperSplat's compressed layout (pipeline.splat.compressed).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline import atomic
+from pipeline.splat import compressed
 
 OPACITY_LOGIT_LIMIT = 20.0  # sigmoid(20) = 1 - 2e-9: fully opaque for every practical purpose
 _TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2", "ushort": "u2",
@@ -56,28 +58,77 @@ def _comments(raw: bytes) -> dict[str, str]:
     return {k.strip(): v.strip() for k, v in pairs}
 
 
-def _header(raw: bytes) -> tuple[str, int, list[tuple[str, str]], int]:
+@dataclass(frozen=True)
+class _Element:
+    name: str
+    count: int
+    props: list[tuple[str, str]]  # (name, numpy type code)
+    has_list: bool
+
+
+def _header(raw: bytes) -> tuple[str, list[_Element], int]:
+    """Format, every element with its properties, and the offset of the data."""
     end = raw.find(b"end_header")
     newline = raw.find(b"\n", end) if end >= 0 else -1
     if not raw.startswith(b"ply") or newline < 0:
         raise PlyError("not a PLY file (no 'ply' magic or no end_header)")
     lines = raw[:end].decode("ascii", errors="replace").splitlines()
     fmt = next((ln.split()[1] for ln in lines if ln.startswith("format ")), "")
-    count, props, in_vertex = 0, [], False
+    elements: list[_Element] = []
     for ln in lines:
         words = ln.split()
-        if words[:1] == ["element"]:
-            in_vertex = words[1] == "vertex"
-            if not in_vertex and not props and int(words[2]) > 0:
-                raise PlyError(f"element '{words[1]}' comes before the vertex element; not a Gaussian splat PLY")
-            count = int(words[2]) if in_vertex else count
-        elif words[:1] == ["property"] and in_vertex:
+        if words[:1] == ["element"] and len(words) == 3:
+            elements.append(_Element(words[1], int(words[2]), [], False))
+        elif words[:1] == ["property"] and elements:
             if words[1] == "list":
-                raise PlyError("vertex element has list properties; not a Gaussian splat PLY")
-            if words[1] not in _TYPES:
+                elements[-1] = _Element(elements[-1].name, elements[-1].count, elements[-1].props, True)
+            elif words[1] not in _TYPES:
                 raise PlyError(f"unknown property type {words[1]!r}")
-            props.append((words[2], _TYPES[words[1]]))
-    return fmt, count, props, newline + 1
+            else:
+                elements[-1].props.append((words[2], _TYPES[words[1]]))
+    return fmt, elements, newline + 1
+
+
+def _tables(raw: bytes, fmt: str, elements: list[_Element], offset: int, wanted: set[str],
+            path: Path) -> dict[str, np.ndarray]:
+    """Structured arrays of the wanted elements (binary of either endianness, or ASCII)."""
+    endian = {"binary_little_endian": "<", "binary_big_endian": ">"}.get(fmt)
+    if endian is None and fmt != "ascii":
+        raise PlyError(f"{path}: format {fmt!r} is not a PLY format (binary_little_endian, binary_big_endian, ascii)")
+    rows = raw[offset:].decode("ascii", errors="replace").splitlines() if endian is None else None
+    tables, line = {}, 0
+    for e in elements:
+        if wanted <= set(tables):
+            break
+        if e.has_list:
+            raise PlyError(f"{path}: element '{e.name}' has list properties; not a Gaussian splat PLY")
+        dtype = np.dtype([(n, (endian or "=") + t) for n, t in e.props])
+        if rows is not None:
+            table = _ascii_rows(rows[line:line + e.count], e, dtype, path)
+            line += e.count
+        else:
+            if len(raw) - offset < e.count * dtype.itemsize:
+                raise PlyError(f"{path}: truncated, {len(raw) - offset} bytes of data for {e.count} "
+                               f"'{e.name}' rows of {dtype.itemsize} bytes")
+            table = np.frombuffer(raw, dtype, e.count, offset)
+            offset += e.count * dtype.itemsize
+        tables[e.name] = table
+    return tables
+
+
+def _ascii_rows(rows: list[str], e: _Element, dtype: np.dtype, path: Path) -> np.ndarray:
+    """One element's rows of an ASCII PLY as a structured array."""
+    try:
+        values = np.loadtxt(io.StringIO("\n".join(rows)), dtype=np.float64, ndmin=2)
+    except ValueError as exc:
+        raise PlyError(f"{path}: malformed ASCII element '{e.name}': {exc}") from None
+    if values.shape != (e.count, len(e.props)) and e.count:
+        raise PlyError(f"{path}: truncated ASCII element '{e.name}': {values.shape[0]} rows of "
+                       f"{values.shape[1] if values.size else 0} values for {e.count} of {len(e.props)}")
+    table = np.empty(e.count, dtype)
+    for k, name in enumerate(dtype.names):
+        table[name] = values[:, k] if e.count else []
+    return table
 
 
 def _f_rest_names(names: list[str]) -> list[str]:
@@ -103,22 +154,27 @@ def _checked(data: np.ndarray, path: Path) -> np.ndarray:
 
 
 def read_ply(path: Path) -> Splats:
-    """Read an INRIA-layout 3DGS PLY (binary, either endianness); raises PlyError naming the problem."""
+    """Read a 3DGS PLY: the INRIA layout (binary of either endianness, or ASCII) or SuperSplat's compressed
+    layout (decompressed); raises PlyError naming the problem."""
     path = Path(path)
     raw = path.read_bytes()
-    fmt, count, props, offset = _header(raw)
-    endian = {"binary_little_endian": "<", "binary_big_endian": ">"}.get(fmt)
-    if endian is None:
-        raise PlyError(f"{path}: format {fmt!r} is not supported (binary PLY expected)")
-    names = [n for n, _ in props]
+    fmt, elements, offset = _header(raw)
+    names = {e.name for e in elements}
+    if {"chunk", "vertex"} <= names and any(p == "packed_position" for e in elements for p, _ in e.props):
+        tables = _tables(raw, fmt, elements, offset, {"chunk", "vertex", "sh"} & names, path)
+        try:
+            data = compressed.decompress(tables["chunk"], tables["vertex"], tables.get("sh"), str(path))
+        except ValueError as exc:
+            raise PlyError(str(exc)) from None
+    elif "vertex" in names:
+        data = _tables(raw, fmt, elements, offset, {"vertex"}, path)["vertex"]
+    else:
+        raise PlyError(f"{path}: no vertex element; not a Gaussian splat PLY")
+    names = list(data.dtype.names)
+    count = len(data)
     missing = [n for n in _REQUIRED if n not in names]
     if missing:
         raise PlyError(f"{path}: not a Gaussian splat PLY, missing {missing} (a plain point cloud?)")
-    dtype = np.dtype([(n, endian + t) for n, t in props])
-    if len(raw) - offset < count * dtype.itemsize:
-        raise PlyError(f"{path}: truncated, {len(raw) - offset} bytes of data for {count} Gaussians "
-                       f"of {dtype.itemsize} bytes")
-    data = np.frombuffer(raw, dtype, count, offset)
     rest = _f_rest_names(names)
     k = 1 + len(rest) // 3
     if round(np.sqrt(k)) ** 2 != k:

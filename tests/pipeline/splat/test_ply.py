@@ -64,9 +64,42 @@ def test_plain_point_cloud_truncation_and_bad_values_are_refused(tmp_path):
     write_ply(bad, tmp_path / "nan.ply")
     with pytest.raises(PlyError, match="'y' holds 1 NaN"):
         read_ply(tmp_path / "nan.ply")
-    (tmp_path / "text.ply").write_bytes(b"ply\nformat ascii 1.0\nelement vertex 0\nend_header\n")
-    with pytest.raises(PlyError, match="binary PLY expected"):
-        read_ply(tmp_path / "text.ply")
+    (tmp_path / "odd.ply").write_bytes(b"ply\nformat binary_middle_endian 1.0\nelement vertex 0\nend_header\n")
+    with pytest.raises(PlyError, match="'binary_middle_endian' is not a PLY format"):
+        read_ply(tmp_path / "odd.ply")
+
+
+def _ascii_copy(s: Splats, path) -> None:
+    """s as an ASCII PLY with the INRIA properties (and a face element after the vertices)."""
+    write_ply(s, path.with_suffix(".bin.ply"))
+    head, body = path.with_suffix(".bin.ply").read_bytes().split(b"end_header\n")
+    rows = np.frombuffer(body, np.dtype(
+        [(ln.split()[2], "<f4") for ln in head.decode().splitlines() if ln.startswith("property")]))
+    text = "\n".join(" ".join(f"{float(v):.9g}" for v in row) for row in rows.tolist())
+    path.write_text(head.decode().replace("binary_little_endian", "ascii")
+                    + "element face 1\nproperty list uchar int vertex_indices\nend_header\n" + text + "\n3 0 1 2\n")
+
+
+def test_ascii_files_read_as_their_binary_twins(tmp_path):
+    s = _splats(n=6, extras=False)
+    _ascii_copy(s, tmp_path / "a.ply")
+    back, twin = read_ply(tmp_path / "a.ply"), read_ply(tmp_path / "a.bin.ply")
+    for name in ("means", "quats", "log_scales", "opacity_logits", "sh"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(twin, name))
+    text = (tmp_path / "a.ply").read_text().splitlines()
+    (tmp_path / "short.ply").write_text("\n".join(text[:-3]) + "\n")
+    with pytest.raises(PlyError, match="truncated ASCII element 'vertex'"):
+        read_ply(tmp_path / "short.ply")
+
+
+def test_elements_before_the_vertices_are_skipped(tmp_path):
+    s = _splats(n=5, extras=False)
+    write_ply(s, tmp_path / "a.ply")
+    head, body = (tmp_path / "a.ply").read_bytes().split(b"end_header\n")
+    head = head.replace(b"element vertex", b"element camera 2\nproperty double fx\nproperty uchar id\nelement vertex")
+    camera = np.array([(500.0, 1), (510.0, 2)], [("fx", "<f8"), ("id", "u1")]).tobytes()
+    (tmp_path / "b.ply").write_bytes(head + b"end_header\n" + camera + body)
+    np.testing.assert_array_equal(read_ply(tmp_path / "b.ply").sh, s.sh)
 
 
 def test_infinite_opacities_are_clamped(tmp_path):
