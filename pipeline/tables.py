@@ -17,7 +17,7 @@ import pyarrow.parquet as pq
 
 from pipeline import atomic
 
-SCHEMA_VERSION = "1.1"
+SCHEMA_VERSION = "1.2"  # 1.2: splats has no run times (the same inputs give the same bytes)
 
 
 def vec(n: int) -> pa.DataType:
@@ -140,9 +140,6 @@ SPLATS = _schema("splats", "One row per object fitted as 3D Gaussians (INRIA PLY
     _f("sh_degree", pa.int32(), "spherical-harmonic degree of the colours"),
     _f("iterations", pa.int32(), "optimiser steps of the kept fit"),
     _f("attempts", pa.int32(), "1, or 2 when the first fit diverged and was retried with safer settings"),
-    _f("seconds", pa.float32(), "wall-clock time of the kept fit (the one measured field: varies between runs)",
-       "s"),
-    _f("cpu_seconds", pa.float32(), "CPU time of the kept fit, all threads (varies between runs)", "s"),
     _f("train_views", pa.int32(), "object views fitted"),
     _f("heldout_views", pa.int32(), "object views held out (views split = test)"),
     _f("psnr", pa.float32(), "mean PSNR over the held-out views, white background", "dB"),

@@ -12,6 +12,7 @@ nearest depth among its samples carrying that label.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +47,23 @@ def object_mesh(mesh: trimesh.Trimesh, base_color: np.ndarray) -> trimesh.Trimes
     return out
 
 
+@functools.cache
+def _labelled_node(pr) -> type:
+    """pyrender's Node hashed by a fixed label. pyrender keeps mesh nodes in a set and draws them in its order
+    (sorted only by distance, a tie here); with nodes hashed by address that order, and so who wins an exact depth
+    tie between hand and object, changed from run to run."""
+
+    class LabelledNode(pr.Node):
+        def __init__(self, label: int, **kwargs) -> None:
+            super().__init__(**kwargs)
+            self.label = label
+
+        def __hash__(self) -> int:
+            return self.label
+
+    return LabelledNode
+
+
 class Renderer:
     """A pyrender scene and off-screen context reused across views; only meshes and cameras change."""
 
@@ -65,7 +83,9 @@ class Renderer:
         if label in self.nodes:
             self.scene.remove_node(self.nodes.pop(label))
         if mesh is not None:
-            self.nodes[label] = self.scene.add(self.pyrender.Mesh.from_trimesh(mesh, smooth=smooth))
+            node = _labelled_node(self.pyrender)(label, mesh=self.pyrender.Mesh.from_trimesh(mesh, smooth=smooth))
+            self.scene.add_node(node)
+            self.nodes[label] = node
 
     def render(self, c2w: np.ndarray) -> Frame:
         """Render from an OpenCV camera-to-world pose [4, 4]."""

@@ -26,6 +26,7 @@ from pipeline.splat.ply import write_ply
 from pipeline.splat.render import resolve_backend
 
 log = logging.getLogger("grasplat.fit_objects")
+RUN_TIMES = ("seconds", "cpu_seconds")  # logged, not kept in the table: they vary between runs
 
 
 def _default_fit() -> FitSettings:
@@ -76,7 +77,8 @@ def initial_model(mesh, train: Views, depths: np.ndarray, count: int, sh_degree:
 def fit_object(obj: dict, rows: list[dict], s: ObjectFitSettings, base: Path) -> tuple[Gaussians, dict, list]:
     """Fit one object; retries once with safer settings after a divergence (FitDiverged if both fail).
 
-    Returns the model, its splats-table fields, and (ground truth, render) pairs of held-out views.
+    Returns the model, its splats-table fields with its RUN_TIMES, and (ground truth, render) pairs of held-out
+    views.
     """
     train_rows = [r for r in rows if r["split"] == "train"]
     test_rows = [r for r in rows if r["split"] == "test"]
@@ -136,9 +138,10 @@ def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
     ply = out / "objects" / f"{object_id}.ply"
     write_ply(model.to_splats(), ply)
     write_side_by_side(out / "side_by_side" / f"{object_id}.png", pairs, fields["psnr"])
-    log.info("fit %s: %d Gaussians, held-out PSNR %.2f dB, %.0f s CPU", object_id, fields["gaussians"],
-             fields["psnr"], fields["cpu_seconds"])
-    return {"object_id": object_id, "ply_path": display_path(ply, base), **fields}, problems.rows
+    log.info("fit %s: %d Gaussians, held-out PSNR %.2f dB, %.0f s CPU (%.0f s wall)", object_id, fields["gaussians"],
+             fields["psnr"], fields["cpu_seconds"], fields["seconds"])
+    kept = {k: v for k, v in fields.items() if k not in RUN_TIMES}
+    return {"object_id": object_id, "ply_path": display_path(ply, base), **kept}, problems.rows
 
 
 def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: Path, base: Path,

@@ -66,3 +66,15 @@ def test_supersampled_pixels_average_colour_and_vote_labels():
     frame = downsample(rgb, depth, labels, 2)
     assert frame.rgb.shape == (1, 2, 3) and frame.rgb[0, 0].tolist() == [255] * 3 and frame.rgb[0, 1, 0] == 128
     assert frame.labels.tolist() == [[0, 2]] and np.allclose(frame.depth, [[0, 0.3]])
+
+
+def test_meshes_are_drawn_in_one_order_whatever_their_memory_addresses(renderer):
+    box, ball = trimesh.creation.box((0.1, 0.1, 0.1)), trimesh.creation.icosphere(radius=0.05)
+    orders = []
+    for first, second in ((OBJECT, HAND), (HAND, OBJECT)):
+        renderer.set_mesh(first, box)
+        renderer.set_mesh(second, ball)
+        orders.append([node.label for node in renderer.scene.mesh_nodes])  # the set pyrender draws from
+        renderer.set_mesh(OBJECT, None)
+        renderer.set_mesh(HAND, None)
+    assert orders[0] == orders[1] == sorted(orders[0])

@@ -52,6 +52,18 @@ def test_fits_write_plys_sheets_and_the_table(rendered, tmp_path):
     assert (tmp_path / "side_by_side" / f"{first}.png").stat().st_size > 0
 
 
+def test_the_same_inputs_give_the_same_bytes(rendered, tmp_path):
+    root, objects, views = rendered
+    runs = []
+    for _ in range(2):
+        splats, _ = fit_objects(objects, views, SETTINGS, tmp_path, root)
+        tables.write_table(splats, tmp_path / "splats.parquet")
+        ply = tmp_path / "objects" / f"{splats.column('object_id')[0]}.ply"
+        runs.append(((tmp_path / "splats.parquet").read_bytes(), ply.read_bytes()))
+    assert not {"seconds", "cpu_seconds"} & set(splats.column_names)  # run times are logged, not stored
+    assert runs[0] == runs[1]
+
+
 def test_a_divergence_is_retried_once_then_rejected(rendered, tmp_path, monkeypatch):
     root, objects, views = rendered
     real, calls = fit_mod.fit, []
