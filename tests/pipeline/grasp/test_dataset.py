@@ -46,7 +46,8 @@ def test_ingest_reads_them_back_exactly(synthesized, open_hand):
     result = ingest(root, "original", None, "auto", open_hand, 0.005, 0.2, root)
     assert result.rejects.num_rows == 0 and result.grasps.num_rows == 4
     assert set(result.objects.column("source").to_pylist()) == {"embedded"}
-    written = tries.filter(pc.not_equal(tries.column("sequence_file"), "")).to_pandas().sort_values(["object_id", "attempt"])
+    written = tries.filter(pc.not_equal(tries.column("sequence_file"), "")).to_pandas()
+    written = written.sort_values(["object_id", "attempt"])
     grasps = result.grasps.to_pandas().sort_values(["object_id", "attempt"])
     for col in ("hand_rot", "hand_trans", "input_camera"):
         np.testing.assert_allclose(np.stack(grasps[col]), np.stack(written[col]), atol=1e-5)
