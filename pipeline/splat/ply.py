@@ -58,12 +58,12 @@ def _comments(raw: bytes) -> dict[str, str]:
     return {k.strip(): v.strip() for k, v in pairs}
 
 
-@dataclass(frozen=True)
+@dataclass
 class _Element:
     name: str
     count: int
-    props: list[tuple[str, str]]  # (name, numpy type code)
-    has_list: bool
+    props: list[tuple[str, str]] = field(default_factory=list)  # (name, numpy type code)
+    has_list: bool = False
 
 
 def _header(raw: bytes) -> tuple[str, list[_Element], int]:
@@ -78,10 +78,10 @@ def _header(raw: bytes) -> tuple[str, list[_Element], int]:
     for ln in lines:
         words = ln.split()
         if words[:1] == ["element"] and len(words) == 3:
-            elements.append(_Element(words[1], int(words[2]), [], False))
+            elements.append(_Element(words[1], int(words[2])))
         elif words[:1] == ["property"] and elements:
             if words[1] == "list":
-                elements[-1] = _Element(elements[-1].name, elements[-1].count, elements[-1].props, True)
+                elements[-1].has_list = True
             elif words[1] not in _TYPES:
                 raise PlyError(f"unknown property type {words[1]!r}")
             else:

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdint>
 #include <tuple>
+#include <vector>
 
 namespace {
 
@@ -96,6 +97,15 @@ View<T> view_of(const Camera<T>& cam, const T* mean, const Shape<T>& g, T eps2d,
   return v;
 }
 
+// Every camera's rotation, translation, intrinsics and clamp limits, built once per call.
+template <typename T>
+std::vector<Camera<T>> cameras(const at::Tensor& viewmats, const at::Tensor& Ks, int64_t width, int64_t height) {
+  std::vector<Camera<T>> out;
+  for (int64_t c = 0; c < viewmats.size(0); ++c)
+    out.push_back(camera<T>(viewmats.data_ptr<T>() + 16 * c, Ks.data_ptr<T>() + 9 * c, width, height));
+  return out;
+}
+
 void check_inputs(const at::Tensor& means, const at::Tensor& quats, const at::Tensor& log_scales,
                   const at::Tensor& viewmats, const at::Tensor& Ks) {
   TORCH_CHECK(means.dim() == 2 && means.size(1) == 3, "means must be [N, 3]");
@@ -122,11 +132,12 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor> project_fwd(
     const T *mu = means.data_ptr<T>(), *q = quats.data_ptr<T>(), *ls = log_scales.data_ptr<T>();
     T *m2 = means2d.data_ptr<T>(), *con = conics.data_ptr<T>(), *dep = depths.data_ptr<T>();
     bool* ok = valid.data_ptr<bool>();
+    const std::vector<Camera<T>> cams = cameras<T>(viewmats, Ks, width, height);
     at::parallel_for(0, N, 256, [&](int64_t n0, int64_t n1) {
       for (int64_t n = n0; n < n1; ++n) {
         const Shape<T> g = shape<T>(q + 4 * n, ls + 3 * n);
         for (int64_t c = 0; c < C; ++c) {
-          const Camera<T> cam = camera<T>(viewmats.data_ptr<T>() + 16 * c, Ks.data_ptr<T>() + 9 * c, width, height);
+          const Camera<T>& cam = cams[c];
           const View<T> v = view_of<T>(cam, mu + 3 * n, g, T(eps2d), T(near_plane));
           const int64_t k = c * N + n;
           m2[2 * k] = cam.fx * v.p[0] / v.z + cam.cx, m2[2 * k + 1] = cam.fy * v.p[1] / v.z + cam.cy;
@@ -221,6 +232,7 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> project_bwd(
     const T *mu = means.data_ptr<T>(), *q = quats.data_ptr<T>(), *ls = log_scales.data_ptr<T>();
     const T *gm2 = vm2.data_ptr<T>(), *gcon = vcon.data_ptr<T>(), *gdep = vdep.data_ptr<T>();
     T *vmu = v_means.data_ptr<T>(), *vq = v_quats.data_ptr<T>(), *vls = v_ls.data_ptr<T>();
+    const std::vector<Camera<T>> cams = cameras<T>(viewmats, Ks, width, height);
     at::parallel_for(0, N, 256, [&](int64_t n0, int64_t n1) {
       for (int64_t n = n0; n < n1; ++n) {
         const Shape<T> g = shape<T>(q + 4 * n, ls + 3 * n);
@@ -231,8 +243,8 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> project_bwd(
           const T* m = gm2 + 2 * k;
           const T* con = gcon + 3 * k;
           if (m[0] == 0 && m[1] == 0 && con[0] == 0 && con[1] == 0 && con[2] == 0 && gdep[k] == 0) continue;
-          const Camera<T> cam = camera<T>(viewmats.data_ptr<T>() + 16 * c, Ks.data_ptr<T>() + 9 * c, width, height);
-          view_vjp<T>(cam, view_of<T>(cam, mu + 3 * n, g, T(eps2d), T(near_plane)), m, con, gdep[k], vmu + 3 * n, vS);
+          view_vjp<T>(cams[c], view_of<T>(cams[c], mu + 3 * n, g, T(eps2d), T(near_plane)), m, con, gdep[k],
+                      vmu + 3 * n, vS);
           any = true;
         }
         if (any) shape_vjp<T>(g, vS, vq + 4 * n, vls + 3 * n);
