@@ -3,8 +3,7 @@ compute:                        # where per-object work runs; no stage depends o
   ray_address: ""               # Ray cluster address; empty: $RAY_ADDRESS, else a local Ray instance (backend ray)
   gpus_per_task: 0              # GPUs per Ray task of work that uses one (fit_objects; render under EGL)
 shards:                         # render and fit_objects run as a DVC foreach over shards (render@0, ...)
-  count: 1                      # objects split by a stable hash of their id; raise for large runs (8-64)
-  ids: [0]                      # 0 .. count-1: the DVC stages (keep in step with count)
+  ids: [0]                      # 0 .. count-1, one DVC stage each; objects split by a stable hash of their id
   dir: data/shards              # <stage>/shard-<k>/ holds each shard's files; out_dir gets the merged tables
 # One group per stage. Override with `dvc exp run -S ingest.ycb_root=/data/ycb` or
 # `python -m stages.ingest ingest.ycb_root=/data/ycb`. See README for every key.
@@ -77,8 +76,16 @@ collision:
   max_parts: 24                 # most convex parts per object
   seed: 0
   workers: 2
+variants:                       # the Table I variants: train@<name> and evaluate@<name> (dvc.yaml), simulated, reported
+  full: {photometric: true, input_size: 128, stride: 7, pose_transl: true}
+  no_photometric: {photometric: false, input_size: 128, stride: 7, pose_transl: true}
+  input_64: {photometric: true, input_size: 64, stride: 7, pose_transl: true}
+  stride_14: {photometric: true, input_size: 128, stride: 14, pose_transl: true}
+  no_pose_transl: {photometric: true, input_size: 128, stride: 7, pose_transl: false}
+# photometric: add the 3DGS photometric loss (alpha schedule); input_size: input image edge (the paper: 512,
+# ablation 224); stride: ViT patch stride 7 or 14 (the small CNN: 8 or 16); pose_transl: keep L_pose and L_transl
 train:
-  variant: full                 # set per variant by dvc.yaml (foreach); models/<variant>/, dvclive/<variant>/
+  variant: full                 # which of variants (dvc.yaml sets it per stage); models/<variant>/, dvclive/<variant>/
   tables_dir: data/tables
   renders_dir: data/renders
   splats_dir: data/splats
@@ -88,11 +95,7 @@ train:
   dinov2_checkpoint: ""         # DINOv2 .pth or .safetensors; empty: $GRASPLAT_DINOV2, or the small trainable CNN
   dvt_checkpoint: ""            # DVT denoiser block .pth (for that DINOv2); empty: $GRASPLAT_DVT, or none
   zeroshot_family: torus        # generated family held out as the zero-shot set when there is no YCB
-  input_size: 128               # input image edge (the paper: 512; ablation 224)
-  stride: 7                     # ViT patch stride 7 or 14 (the small CNN: 8 or 16)
-  photometric: true             # add the 3DGS photometric loss (alpha schedule)
   photometric_warmup: 10        # epochs of the MANO loss alone before the schedule starts (the paper: 0)
-  pose_transl: true             # keep L_pose and L_transl
   epochs: 20
   batch_size: 16                # images per step
   lr: 0.001                     # CNN and MLP (the paper: 1e-5 for its pretrained DINOv2; raised for the small default)
@@ -115,7 +118,6 @@ simulate:
   collision_dir: data/collision
   out_dir: data/trials          # trials.parquet
   metrics_file: metrics/simulate.json
-  variants: [full, no_photometric, input_64, stride_14, no_pose_transl]
   baselines_from: full          # the mean and retrieval baselines are tried from this variant's predictions
   hands: [mano_capsule, softhand]
   save_mjcf: []                 # trials to write as MJCF for mujoco.viewer: "variant/method/grasp_id" or a grasp id

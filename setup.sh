@@ -50,7 +50,7 @@ make_venv() {
 }
 
 report_path() {
-  python -c 'from pipeline.params import load_sections; print(load_sections(("report",), [])["report"]["out_file"])'
+  python -c 'from pipeline.core.params import load_sections; print(load_sections(("report",), [])["report"]["out_file"])'
 }
 
 install_system_packages

@@ -19,14 +19,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from pipeline.core.meshes import load_object_mesh
+from pipeline.core.views import load_views
 from pipeline.hand import load_hand
-from pipeline.ingest.dataset import ingest
-from pipeline.ingest.meshes import load_object_mesh
 from pipeline.objects.catalog import write_catalog
-from pipeline.render.dataset import RenderSettings, render_object_views
 from pipeline.render.renderer import OBJECT, Renderer, object_mesh
+from pipeline.render.views import RenderSettings, render_object_views
 from pipeline.splat.fit import fit, scene_scale
-from pipeline.splat.objects import ObjectFitSettings, fit_object, initial_model, load_views
+from pipeline.splat.objects import ObjectFitSettings, fit_object, initial_model
+from pipeline.steps.ingest import ingest
 
 
 def _render_objects(root: Path, count: int) -> tuple[list[dict], dict[str, list[dict]]]:
@@ -49,9 +50,9 @@ def _render_objects(root: Path, count: int) -> tuple[list[dict], dict[str, list[
 def _seconds_per_step(obj: dict, rows: list[dict], s: ObjectFitSettings, root: Path, steps: int) -> float:
     train_rows = [r for r in rows if r["split"] == "train"]
     train, depths = load_views(train_rows, root)
-    model = initial_model(load_object_mesh(obj, root), train, depths, s.count, s.sh_degree, 0)
+    model = initial_model(load_object_mesh(obj, root), train, depths, s.gaussians, s.sh_degree, 0)
     start = time.process_time()
-    fit(model, train, dataclasses.replace(s.fit, iterations=steps), scene_scale(train.viewmats))
+    fit(model, train, dataclasses.replace(s.fit(), iterations=steps), scene_scale(train.viewmats))  # no densifying
     return (time.process_time() - start) / steps
 
 
@@ -62,7 +63,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     s = ObjectFitSettings()
-    reference = dataclasses.replace(s, fit=dataclasses.replace(s.fit, backend="reference"))
+    reference = dataclasses.replace(s, backend="reference")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         objects, views = _render_objects(root, args.objects)

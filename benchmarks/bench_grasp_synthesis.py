@@ -14,7 +14,7 @@ import trimesh
 
 from pipeline.grasp.optimize import GraspModel, GraspSettings, optimise
 from pipeline.grasp.surface import ObjectSurface
-from pipeline.grasp.synthesize import SynthSettings, placements, final_tries, synthesize_grasps
+from pipeline.grasp.synthesize import SynthSettings, final_tries, placements, synthesize_grasps
 from pipeline.hand import load_hand
 from pipeline.objects.catalog import generate_object, object_ids
 

@@ -7,6 +7,7 @@ would. Run: `python -m benchmarks.bench_hand_layer`.
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 
 import torch
@@ -18,6 +19,12 @@ def _step(layer: HandLayer, rot: torch.Tensor, pose: torch.Tensor, betas: torch.
     rot, pose = rot.detach().requires_grad_(), pose.detach().requires_grad_()
     out = layer(rot, pose, betas)
     (out.vertices.square().sum() + out.joints21.square().sum()).backward()
+
+
+def _loop(layer: HandLayer, rot: torch.Tensor, pose: torch.Tensor, betas: torch.Tensor, samples: range) -> None:
+    """The same samples one at a time (the baseline)."""
+    for i in samples:
+        _step(layer, rot[i:i + 1], pose[i:i + 1], betas[i:i + 1])
 
 
 def _best_ms(fn, repeats: int) -> float:
@@ -41,10 +48,10 @@ def main() -> None:
     for batch in (1, 64, 1024):
         g = torch.Generator().manual_seed(batch)
         rot, pose, betas = (torch.randn(batch, n, generator=g) * s for n, s in ((3, 1.0), (45, 0.3), (10, 1.0)))
-        batched = _best_ms(lambda: _step(layer, rot, pose, betas), args.repeats) / batch
+        batched = _best_ms(functools.partial(_step, layer, rot, pose, betas), args.repeats) / batch
         samples = range(min(batch, 64))
-        loop = _best_ms(lambda: [_step(layer, rot[i:i + 1], pose[i:i + 1], betas[i:i + 1]) for i in samples],
-                        max(1, args.repeats // 2)) / len(samples)
+        loop = _best_ms(functools.partial(_loop, layer, rot, pose, betas, samples), max(1, args.repeats // 2))
+        loop /= len(samples)
         print(f"{batch:>6} {batched:>18.3f} {loop:>15.3f} {loop / batched:>8.1f}x")
 
 

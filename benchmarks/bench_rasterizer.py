@@ -20,7 +20,7 @@ import time
 import numpy as np
 import torch
 
-from pipeline.camera import look_at
+from pipeline.core.camera import look_at
 from pipeline.render.cameras import intrinsics
 from pipeline.splat.render import render
 

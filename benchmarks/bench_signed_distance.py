@@ -6,6 +6,7 @@ Run: `python -m benchmarks.bench_signed_distance`.
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -34,8 +35,8 @@ def main() -> None:
         surface = ObjectSurface(tm.vertices, tm.faces)
         for count in (778, 778 * 8):
             pts = rng.uniform(-0.6, 0.6, (count, 3)) * tm.extents
-            ours = _seconds(lambda: surface.query(pts), 5)
-            theirs = _seconds(lambda: trimesh.proximity.signed_distance(tm, pts), 1)
+            ours = _seconds(functools.partial(surface.query, pts), 5)
+            theirs = _seconds(functools.partial(trimesh.proximity.signed_distance, tm, pts), 1)
             diff = np.abs(surface.query(pts)[0] + trimesh.proximity.signed_distance(tm, pts)).max()
             print(f"{object_id:>12} {len(tm.faces):>6} {count:>7} {ours * 1e3:>10.2f} {theirs * 1e3:>11.1f} "
                   f"{theirs / ours:>8.0f}x {diff * 1e3:>14.3f}")

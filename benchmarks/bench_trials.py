@@ -12,10 +12,9 @@ import dataclasses
 import time
 from pathlib import Path
 
-from pipeline import tables
+from pipeline.core import meshes, tables
 from pipeline.hand import load_hand
-from pipeline.ingest import meshes
-from pipeline.sim.dataset import HANDS, MeshDepth, TrialRunner, ground_truth, load_parts
+from pipeline.sim.runner import HANDS, MeshDepth, TrialRunner, ground_truth, load_parts
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 

@@ -37,12 +37,12 @@ def main() -> int:
         views, Ks = cameras(width, height, torch.float32)
         gpu_images, gpu_grads = _run(params, views, Ks, width, height, "gsplat", "cuda")
         cpu_images, cpu_grads = _run(params, views, Ks, width, height, "cpu", "cpu")
-        image = max((a - b).abs().max().item() for a, b in zip(gpu_images[:2], cpu_images[:2]))
-        grads = [((a - b).norm() / b.norm().clamp_min(1e-12)).item() for a, b in zip(gpu_grads, cpu_grads)]
+        image = max((a - b).abs().max().item() for a, b in zip(gpu_images[:2], cpu_images[:2], strict=True))
+        grads = [((a - b).norm() / b.norm().clamp_min(1e-12)).item() for a, b in zip(gpu_grads, cpu_grads, strict=True)]
         worst_image, worst_grad = max(worst_image, image), max(worst_grad, *grads)
         names = ("means", "quats", "log_scales", "opacity_logits", "sh")
         print(f"{n:>6} Gaussians {width}x{height} SH {coeffs}: max |rgb/alpha diff| {image:.2e}; gradient rel diff "
-              + ", ".join(f"{k} {g:.1e}" for k, g in zip(names, grads)))
+              + ", ".join(f"{k} {g:.1e}" for k, g in zip(names, grads, strict=True)))
     ok = worst_image <= IMAGE_TOL and worst_grad <= GRAD_TOL
     print("PARITY OK" if ok else "PARITY FAILED", f"(image {worst_image:.2e}, gradient {worst_grad:.2e})")
     return 0 if ok else 1

@@ -5,36 +5,31 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from pipeline import tables
-from pipeline.ingest.dataset import Rejects
-from pipeline.sim.collision import CACHE_FOLDER, DecompositionSettings, decompose_objects
-from stages._cli import stage_params
+from pipeline.core import tables
+from pipeline.core.cli import stage_params
+from pipeline.core.settings import pick
+from pipeline.sim.collision import CACHE_FOLDER, DecompositionSettings
+from pipeline.steps.collision import decompose_objects
 
 log = logging.getLogger("grasplat.collision")
 
 
 def main(argv: list[str] | None = None) -> None:
     params = stage_params("collision", __doc__, argv, shared=("synthesize",))
-    p = params["collision"]
-    out = Path(p["out_dir"])
+    section = params["collision"]
     try:
-        objects = tables.read_table(Path(p["tables_dir"]) / "objects.parquet")
+        objects = tables.read_table(section.tables_dir / "objects.parquet")
     except FileNotFoundError as exc:
         raise SystemExit(f"collision failed: missing input {exc} (run the ingest stage first)") from None
-    s = DecompositionSettings(convex_ratio=float(p["convex_ratio"]), threshold=float(p["threshold"]),
-                              max_parts=int(p["max_parts"]), seed=int(p["seed"]))
-    cache = Path(params["synthesize"]["report_dir"]) / CACHE_FOLDER  # the synthesiser's check's decompositions
-    rows, problems = decompose_objects(objects.to_pylist(), s, out, Path.cwd(), workers=int(p["workers"]),
-                                       cache=cache if cache.is_dir() else None)
-    rejects = Rejects("collision")
-    for problem in problems:
-        rejects.add(*problem)
-    tables.write_table(tables.build_table(tables.COLLISION, tables.rows_to_columns(tables.COLLISION, rows)),
-                       out / "collision.parquet")
-    tables.write_table(rejects.table(), out / "rejects.parquet")
-    log.info("collision: %d objects (%s), %d rejects -> %s", len(rows),
-             ", ".join(f"{m} {sum(r['method'] == m for r in rows)}" for m in ("hull", "coacd", "hull_fallback")),
-             rejects.table().num_rows, out)
+    cache = params["synthesize"].report_dir / CACHE_FOLDER  # the synthesiser's check's decompositions
+    collision, rejects = decompose_objects(objects, pick(DecompositionSettings, section), section.out_dir, Path.cwd(),
+                                           workers=section.workers, cache=cache if cache.is_dir() else None)
+    tables.write_table(collision, section.out_dir / "collision.parquet")
+    tables.write_table(rejects, section.out_dir / "rejects.parquet")
+    methods = collision.column("method").to_pylist()
+    log.info("collision: %d objects (%s), %d rejects -> %s", collision.num_rows,
+             ", ".join(f"{m} {methods.count(m)}" for m in ("hull", "coacd", "hull_fallback")), rejects.num_rows,
+             section.out_dir)
 
 
 if __name__ == "__main__":

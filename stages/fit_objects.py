@@ -2,36 +2,38 @@
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 from pathlib import Path
 
-from pipeline import tables
-from pipeline.splat.objects import ObjectFitSettings, fit_objects
-from stages._cli import shard_objects, stage_params
+from pipeline.core import tables
+from pipeline.core.cli import stage_params
+from pipeline.core.settings import pick
+from pipeline.core.shards import selection
+from pipeline.splat.objects import ObjectFitSettings
+from pipeline.steps.fit_objects import fit_objects
 
 log = logging.getLogger("grasplat.fit_objects")
 
 
 def main(argv: list[str] | None = None) -> None:
     params = stage_params("fit_objects", __doc__, argv, shared=("shards",))
-    p = params["fit_objects"]
-    out = Path(p["out_dir"])
+    section = params["fit_objects"]
     try:
-        objects = tables.read_table(Path(p["tables_dir"]) / "objects.parquet")
-        views = tables.read_table(Path(p["renders_dir"]) / "views.parquet")
+        objects = tables.read_table(section.tables_dir / "objects.parquet")
+        views = tables.read_table(section.renders_dir / "views.parquet")
+        only = selection(objects.column("object_id").to_pylist(), section.only, section.shard,
+                         params["shards"].count)
     except FileNotFoundError as exc:
         raise SystemExit(f"fit_objects failed: missing input {exc} (run the ingest and render stages first)") from None
-    base = ObjectFitSettings()
-    fit = dataclasses.replace(base.fit, iterations=int(p["iterations"]), backend=p["backend"], seed=int(p["seed"]))
-    settings = dataclasses.replace(base, count=int(p["gaussians"]), sh_degree=int(p["sh_degree"]), fit=fit)
-    only = shard_objects(objects.column("object_id").to_pylist(), list(p["only"]), p["shard"], params["shards"])
-    splats, rejects = fit_objects(objects, views, settings, out, Path.cwd(), only=only, workers=int(p["workers"]))
-    tables.write_table(splats, out / "splats.parquet")
-    tables.write_table(rejects, out / "rejects.parquet")
+    except ValueError as exc:
+        raise SystemExit(f"fit_objects failed: {exc}") from None
+    splats, rejects = fit_objects(objects, views, pick(ObjectFitSettings, section), section.out_dir, Path.cwd(),
+                                  only=only, workers=section.workers)
+    tables.write_table(splats, section.out_dir / "splats.parquet")
+    tables.write_table(rejects, section.out_dir / "rejects.parquet")
     psnr = splats.column("psnr").to_pylist()
     log.info("fit_objects: %d objects fitted (held-out PSNR %s), %d rejects -> %s", splats.num_rows,
-             f"{min(psnr):.2f}-{max(psnr):.2f} dB" if psnr else "n/a", rejects.num_rows, out)
+             f"{min(psnr):.2f}-{max(psnr):.2f} dB" if psnr else "n/a", rejects.num_rows, section.out_dir)
 
 
 if __name__ == "__main__":

@@ -6,31 +6,31 @@ import logging
 from collections import Counter
 from pathlib import Path
 
-from pipeline import tables
-from pipeline.hand import HandAssetError
-from pipeline.ingest.dataset import ingest
-from stages._cli import hand_from_params, stage_params
+from pipeline.core import tables
+from pipeline.core.cli import stage_params
+from pipeline.hand import HandAssetError, load_hand
+from pipeline.steps.ingest import ingest
 
 log = logging.getLogger("grasplat.ingest")
 
 
 def main(argv: list[str] | None = None) -> None:
     params = stage_params("ingest", __doc__, argv, shared=("hand",))
-    p, hand_p = params["ingest"], params["hand"]
+    section, hand_params = params["ingest"], params["hand"]
     try:
-        hand = hand_from_params(hand_p)
-        result = ingest(Path(p["graspxl_root"]) if p["graspxl_root"] else None, p["graspxl_convention"],
-                        Path(p["ycb_root"]) if p["ycb_root"] else None, p["ycb_units"], hand,
-                        float(p["lift_threshold_m"]), float(p["test_fraction"]), Path.cwd())
+        hand = load_hand(hand_params.model, cache=hand_params.cache_npz)
+        result = ingest(Path(section.graspxl_root) if section.graspxl_root else None, section.graspxl_convention,
+                        Path(section.ycb_root) if section.ycb_root else None, section.ycb_units, hand,
+                        section.lift_threshold_m, section.test_fraction, Path.cwd())
     except (FileNotFoundError, ValueError, HandAssetError) as exc:
         raise SystemExit(f"ingest failed: {exc}") from None
-    out = Path(p["out_dir"])
     for name in ("objects", "sequences", "grasps", "rejects"):
-        tables.write_table(getattr(result, name), out / f"{name}.parquet")
+        tables.write_table(getattr(result, name), section.out_dir / f"{name}.parquet")
     reasons = Counter(result.rejects.column("kind").to_pylist())
     log.info("ingest: %d objects, %d sequences (%d frames), %d grasps, %d rejects %s -> %s",
              result.objects.num_rows, len(set(result.sequences.column("sequence_id").to_pylist())),
-             result.sequences.num_rows, result.grasps.num_rows, result.rejects.num_rows, dict(reasons) or "", out)
+             result.sequences.num_rows, result.grasps.num_rows, result.rejects.num_rows, dict(reasons) or "",
+             section.out_dir)
 
 
 if __name__ == "__main__":

@@ -5,33 +5,31 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from pipeline import tables
-from pipeline.hand import HandAssetError
-from pipeline.render.dataset import RenderSettings, render_dataset
-from stages._cli import hand_from_params, shard_objects, stage_params
+from pipeline.core import tables
+from pipeline.core.cli import stage_params
+from pipeline.core.settings import pick
+from pipeline.core.shards import selection
+from pipeline.hand import HandAssetError, load_hand
+from pipeline.render.views import RenderSettings
+from pipeline.steps.render import render_dataset
 
 log = logging.getLogger("grasplat.render")
 
 
 def main(argv: list[str] | None = None) -> None:
     params = stage_params("render", __doc__, argv, shared=("hand", "shards"))
-    p, hand_p = params["render"], params["hand"]
-    src, out = Path(p["tables_dir"]), Path(p["out_dir"])
+    section, hand_params, out = params["render"], params["hand"], params["render"].out_dir
     try:
-        hand = hand_from_params(hand_p)
-        inputs = {name: tables.read_table(src / f"{name}.parquet") for name in ("objects", "grasps", "sequences")}
-    except (FileNotFoundError, HandAssetError) as exc:
+        hand = load_hand(hand_params.model, cache=hand_params.cache_npz)
+        inputs = {name: tables.read_table(section.tables_dir / f"{name}.parquet")
+                  for name in ("objects", "grasps", "sequences")}
+        only = selection(inputs["objects"].column("object_id").to_pylist(), section.only, section.shard,
+                         params["shards"].count)
+    except (FileNotFoundError, HandAssetError, ValueError) as exc:
         raise SystemExit(f"render failed: {exc}") from None
-    settings = RenderSettings(size=p["size"], fov_deg=p["fov_deg"], object_views=p["object_views"],
-                              heldout_every=p["heldout_every"], grasp_views=p["grasp_views"],
-                              input_views=p["input_views"],
-                              hand_poses=p["hand_poses"], hand_views=p["hand_views"],
-                              supersample=p["supersample"])
-    only = shard_objects(inputs["objects"].column("object_id").to_pylist(), list(p["only"]), p["shard"],
-                         params["shards"])
-    views, poses, rejects = render_dataset(inputs["objects"], inputs["grasps"], inputs["sequences"], hand, settings,
-                                           out, Path.cwd(), only=only, workers=int(p["workers"]),
-                                           with_hand=int(p["shard"]) == 0)
+    views, poses, rejects = render_dataset(inputs["objects"], inputs["grasps"], inputs["sequences"], hand,
+                                           pick(RenderSettings, section), out, Path.cwd(), only=only,
+                                           workers=section.workers, with_hand=section.shard == 0)
     tables.write_table(views, out / "views.parquet")
     tables.write_table(poses, out / "hand_poses.parquet")
     tables.write_table(rejects, out / "rejects.parquet")

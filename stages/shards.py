@@ -5,14 +5,11 @@ from __future__ import annotations
 
 import logging
 import sys
-from pathlib import Path
 
-from pipeline import atomic, shards
-from stages._cli import stage_params
+from pipeline.core.cli import stage_params
+from pipeline.steps.shards import TABLES, merge_stage
 
 log = logging.getLogger("grasplat.shards")
-TABLES = {"render": ["views.parquet", "rejects.parquet"], "fit_objects": ["splats.parquet", "rejects.parquet"]}
-FIRST_SHARD_ONLY = {"render": ["hand_poses.parquet"], "fit_objects": []}  # the same in every shard
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -21,15 +18,12 @@ def main(argv: list[str] | None = None) -> None:
     if stage not in TABLES:
         raise SystemExit(f"usage: python -m stages.shards {{{'|'.join(TABLES)}}} [key=value ...]")
     params = stage_params("shards", __doc__, argv[1:], shared=(stage,))
-    p, out = params["shards"], Path(params[stage]["out_dir"])
+    section, out = params["shards"], params[stage].out_dir
     try:
-        dirs = shards.shard_dirs(Path(p["dir"]) / stage, int(p["count"]))
+        counts = merge_stage(stage, section.dir / stage, section.count, out)
     except FileNotFoundError as exc:
         raise SystemExit(f"shards failed: missing {exc}") from None
-    counts = shards.merge_files(dirs, TABLES[stage], out)
-    for name in FIRST_SHARD_ONLY[stage]:
-        atomic.write_bytes(out / name, (dirs[0] / name).read_bytes())
-    log.info("shards %s: %d shards -> %s (%s)", stage, len(dirs), out,
+    log.info("shards %s: %d shards -> %s (%s)", stage, section.count, out,
              ", ".join(f"{name}: {n} rows" for name, n in counts.items()))
 
 

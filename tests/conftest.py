@@ -28,11 +28,12 @@ def open_hand():
 @pytest.fixture(scope="module")
 def one_object_dataset(tmp_path_factory, open_hand):
     """One generated object with synthesised grasps, ingested: (root, IngestResult)."""
-    from pipeline.grasp.dataset import synthesize_dataset
+    from pipeline.core.rejects import Rejects
     from pipeline.grasp.optimize import GraspModel
     from pipeline.grasp.synthesize import SynthSettings
-    from pipeline.ingest.dataset import Rejects, ingest
     from pipeline.objects.catalog import write_catalog
+    from pipeline.steps.ingest import ingest
+    from pipeline.steps.synthesize import synthesize_dataset
 
     root = tmp_path_factory.mktemp("dataset")
     write_catalog(root, 1, seed=0, texture_size=16)

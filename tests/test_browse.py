@@ -6,8 +6,8 @@ import duckdb
 import pandas as pd
 import pytest
 
-from pipeline import tables
-from pipeline.ingest.dataset import ingest
+from pipeline.core import tables
+from pipeline.steps.ingest import ingest
 from tests.conftest import ROOT
 
 

@@ -34,6 +34,12 @@ def _imported_names(path: Path) -> set[str]:
     return {n for n in names if n.split(".")[0] in ("pipeline", "stages")}
 
 
+def _packages(path: Path) -> list[Path]:
+    """The __init__.py of every package above path, which Python runs before path."""
+    parents = path.relative_to(ROOT).parents
+    return [ROOT / d / "__init__.py" for d in parents if str(d) != "." and (ROOT / d / "__init__.py").is_file()]
+
+
 def code_closure(module: str) -> set[str]:
     """Repository paths of every file module needs: its imports (and their packages' __init__), recursively."""
     seen: set[Path] = set()
@@ -43,6 +49,7 @@ def code_closure(module: str) -> set[str]:
         if path in seen:
             continue
         seen.add(path)
+        todo += [f for f in _packages(path) if f not in seen]
         for name in _imported_names(path):
             parts = name.split(".")
             todo += [f for i in range(1, len(parts) + 1) if (f := _module_file(".".join(parts[:i]))) and f not in seen]
@@ -83,6 +90,24 @@ def test_no_stage_depends_on_code_it_does_not_import():
 
 def test_the_closure_follows_relative_lazy_and_package_imports():
     closure = code_closure("stages.fit_objects")
-    assert {"stages/__init__.py", "stages/_cli.py", "pipeline/__init__.py", "pipeline/splat/__init__.py",
+    assert {"stages/__init__.py", "pipeline/core/cli.py", "pipeline/__init__.py", "pipeline/splat/__init__.py",
             "pipeline/splat/csrc/project.cpp", "pipeline/splat/csrc/rasterize.cpp"} <= closure
     assert "pipeline/report/page.py" not in closure
+
+
+def _dependents(path: str) -> set[str]:
+    """The stages whose dvc.yaml deps cover path: those DVC reruns when it changes."""
+    return {name for name in stage_modules() if _covered(path, _code_deps(name))}
+
+
+def test_only_the_stages_that_read_ycb_rerun_when_its_reader_changes():
+    assert _dependents("pipeline/ingest/ycb.py") == {"synthesize", "ingest"}  # synthesize.mesh_root reads YCB too
+
+
+def test_no_stage_before_train_reruns_when_the_training_data_loader_changes():
+    assert _dependents("pipeline/model/data.py") <= {"train", "evaluate", "simulate", "report"}
+
+
+def test_dvc_yaml_lists_each_package_once_per_stage():
+    lines = sum(len(_code_deps(name)) for name in stage_modules())
+    assert lines <= 124, f"{lines} code-dep lines in dvc.yaml (at most half of the 249 before pipeline/core)"

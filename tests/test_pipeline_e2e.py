@@ -21,7 +21,8 @@ TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "ret
                    "hand_views": 2},
         "fit_objects": {"gaussians": 600, "iterations": 30, "sh_degree": 1},
         "fit_hand": {"per_face": 1, "iterations": 30},
-        "train": {"epochs": 2, "batch_size": 4, "input_size": 32, "render_size": 16, "photometric_samples": 1}}
+        "train": {"epochs": 2, "batch_size": 4, "render_size": 16, "photometric_samples": 1}}
+TINY_INPUT = 32  # every variant's input image edge
 
 
 def _copy_project(dest: Path) -> None:
@@ -53,6 +54,8 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     params = yaml.safe_load((tmp_path / "params.yaml").read_text())
     for section, values in TINY.items():
         params[section].update(values)
+    for variant in params["variants"].values():
+        variant["input_size"] = TINY_INPUT
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     (tmp_path / "dvc.lock").unlink(missing_ok=True)
     for args in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "tiny"]):

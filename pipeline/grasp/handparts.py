@@ -33,7 +33,7 @@ def hand_parts(asset: HandAsset) -> HandParts:
     normal = anatomy.palm_normal(j)
     across = _unit(j[7] - j[1])
     pads, digits = [], []
-    for name, (_, mid, tip) in zip(DIGITS, DIGIT_CHAINS):
+    for name, (_, mid, tip) in zip(DIGITS, DIGIT_CHAINS, strict=True):
         toward = _unit(0.5 * normal + 0.8 * across) if name == "thumb" else normal
         twist = _unit(j[tip] - j[mid])
         pad_dir = _unit(toward - (toward @ twist) * twist)

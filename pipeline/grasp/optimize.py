@@ -9,13 +9,13 @@ import torch
 from scipy.spatial.transform import Rotation
 from torch import Tensor
 
+from pipeline.core.rotations import axis_angle_to_matrix
 from pipeline.grasp import energy
 from pipeline.grasp.handparts import DIGIT_CHAINS, HandParts, hand_parts
 from pipeline.grasp.init import Placement, pinch_frame
 from pipeline.grasp.surface import ObjectSurface
 from pipeline.hand import HandLayer, anatomy
 from pipeline.hand.asset import HandAsset
-from pipeline.hand.rotations import axis_angle_to_matrix
 
 # Open pre-shape (anatomical degrees: flexion, abduction, twist): fingers slightly curved, thumb out.
 OPEN_FINGER = ((10, 0, 0), (10, 0, 0), (5, 0, 0))

@@ -36,7 +36,7 @@ class GraspQuality:
     @property
     def contacts(self) -> str:
         """The touching digits, thumb to pinky, as 'TIMRP' with '.' for a digit not in contact."""
-        return "".join(name[0].upper() if on else "." for name, on in zip(DIGITS, self.touching))
+        return "".join(name[0].upper() if on else "." for name, on in zip(DIGITS, self.touching, strict=True))
 
 
 def assess(vertices: np.ndarray, parts: HandParts, surface: ObjectSurface, table_z: float) -> GraspQuality:
@@ -45,7 +45,7 @@ def assess(vertices: np.ndarray, parts: HandParts, surface: ObjectSurface, table
     nearest = [digit[np.argmin(dist[digit])] for digit in parts.digit_vertices]
     touching = [bool(dist[i] <= CONTACT_M) for i in nearest]
     opposition = max((antipodal_cos(closest[nearest[0]], normal[nearest[0]], closest[i], normal[i])
-                      for i, t in zip(nearest[1:], touching[1:]) if t), default=-1.0)
+                      for i, t in zip(nearest[1:], touching[1:], strict=True) if t), default=-1.0)
     penetration = float(max(0.0, -dist.min()))
     below = float(max(0.0, table_z - vertices[:, 2].min()))
     problems = []

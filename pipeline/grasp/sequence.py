@@ -7,6 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from pipeline.core import camera
+
+TABLE_TOP = 0.5  # GraspXL's world: the table top is at z = 0.5 m
+OBJECT_XY = (1.0, 0.0)  # where the object rests on it
 APPROACH_FRAMES, HOLD_FRAMES, LIFT_FRAMES = 60, 20, 40
 BACK_OFF_M = 0.10  # the pre-grasp wrist sits this far back along the approach direction
 LIFT_M = 0.12  # total lift
@@ -49,3 +53,9 @@ def grasp_sequence(object_id: str, grasp: GraspPose, open_pose: np.ndarray, hand
     obj = {"trans": obj_trans.astype(np.float32), "rot": np.zeros((n, 3), np.float32),
            "angle": np.zeros((n, 1), np.float32)}
     return {"right_hand": hand, object_id: obj}
+
+
+def input_camera(sequence: dict, object_id: str, rest_wrist: np.ndarray, radius: float) -> np.ndarray:
+    """The canonical input camera [4, 4] of a GraspXL-format sequence dict (world frame)."""
+    return camera.sequence_input_camera(sequence[object_id]["trans"][0], sequence["right_hand"]["trans"][0],
+                                        rest_wrist, radius)

@@ -12,8 +12,8 @@ THUMB = 4
 # Per joint 1..15: (flexion, abduction, twist) ranges in degrees, about the axes of joint_frames().
 _FINGER_LIMITS = (((-25, 90), (-20, 20), (-10, 10)), ((0, 110), (-5, 5), (-5, 5)), ((-5, 80), (-5, 5), (-5, 5)))
 _THUMB_LIMITS = (((-20, 45), (-30, 40), (-20, 30)), ((-10, 60), (-10, 10), (-10, 10)), ((-15, 85), (-5, 5), (-5, 5)))
-JOINT_LIMITS_DEG = np.array([lim for chain in range(5) for lim in (_THUMB_LIMITS if chain == THUMB else _FINGER_LIMITS)],
-                            dtype=np.float64)  # [15, 3, 2]
+JOINT_LIMITS_DEG = np.array([lim for chain in range(5)  # [15, 3, 2]
+                             for lim in (_THUMB_LIMITS if chain == THUMB else _FINGER_LIMITS)], dtype=np.float64)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
+from pipeline.core.rotations import axis_angle_to_matrix
 from pipeline.hand.asset import HandAsset
-from pipeline.hand.rotations import axis_angle_to_matrix
 
 # 21-joint orders: MANO's is the 16 skeleton joints then the tips (thumb, index, middle, ring, pinky).
 OPENPOSE_ORDER = (0, 13, 14, 15, 16, 1, 2, 3, 17, 4, 5, 6, 18, 10, 11, 12, 19, 7, 8, 9, 20)
@@ -101,7 +101,7 @@ class HandLayer(torch.nn.Module):
         world = [local[:, 0]] + [None] * 15
         for level in _LEVELS:
             parents = torch.stack([world[self.parents[j]] for j in level], dim=1)
-            for j, w in zip(level, (parents @ local[:, list(level)]).unbind(1)):
+            for j, w in zip(level, (parents @ local[:, list(level)]).unbind(1), strict=True):
                 world[j] = w
         return torch.stack(world, dim=1)
 

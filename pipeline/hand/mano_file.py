@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from pipeline import safe_pickle
+from pipeline.core import safe_pickle
 from pipeline.hand.asset import HandAsset, HandAssetError, load_npz, save_npz
 
 MANO_TIP_VERTICES = (745, 317, 444, 556, 673)  # thumb, index, middle, ring, pinky (manopth's choice)

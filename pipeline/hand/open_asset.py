@@ -130,7 +130,7 @@ def hand_sdf(d: HandDims, sk: Skeleton):
     thenar = (sk.thumb_cmc, sk.paths[4][1], 0.6 * d.palm_thickness, d.thumb_radius)
 
     cones = []
-    for path, (r0, r1) in zip(sk.paths, sk.radii):
+    for path, (r0, r1) in zip(sk.paths, sk.radii, strict=True):
         ends = _radii_along(path, r0, r1)
         joints = [path[0], path[1], path[2], path[3] - ends[3] * _unit(path[3] - path[2])]
         cones += [(joints[k], joints[k + 1], ends[k], ends[k + 1]) for k in range(3)]
@@ -260,12 +260,13 @@ def topology() -> Topology:
     sk = skeleton(d)
     holes = _hole_layout(d, sk)
     sizes = [WRIST_RING] + [RING] * 5
-    params = [_digit_ring_params(p, r[1]) for p, r in zip(sk.paths, sk.radii)]
+    params = [_digit_ring_params(p, r[1]) for p, r in zip(sk.paths, sk.radii, strict=True)]
     num_tube = sum(len(p) - 1 for p in params) * RING + 5 + WRIST_RING
     num_interior = NUM_VERTS - num_tube - sum(sizes)
-    sphere = np.vstack([_interior_points(holes, num_interior)] + [_ring_on_sphere(h, n) for h, n in zip(holes, sizes)])
+    rings = [_ring_on_sphere(h, n) for h, n in zip(holes, sizes, strict=True)]
+    sphere = np.vstack([_interior_points(holes, num_interior)] + rings)
     starts = num_interior + np.cumsum([0] + sizes[:-1])
-    hole_rings = tuple(np.arange(s, s + n) for s, n in zip(starts, sizes))
+    hole_rings = tuple(np.arange(s, s + n) for s, n in zip(starts, sizes, strict=True))
     labels = np.full(len(sphere), -1)
     for i, ring in enumerate(hole_rings):
         labels[ring] = i
@@ -283,7 +284,7 @@ def topology() -> Topology:
             nxt += RING
         digit_rings.append(rings)
     poles = np.arange(nxt, nxt + 5)
-    faces += [_cap_faces(rings[-1][0], int(p)) for rings, p in zip(digit_rings, poles)]
+    faces += [_cap_faces(rings[-1][0], int(p)) for rings, p in zip(digit_rings, poles, strict=True)]
     if nxt + 5 != NUM_VERTS:
         raise RuntimeError(f"open hand layout has {nxt + 5} vertices, not {NUM_VERTS}")
     return Topology(faces=np.concatenate(faces), sphere=sphere, holes=holes, hole_rings=hole_rings,
@@ -407,10 +408,12 @@ def skinning_weights(topo: Topology) -> np.ndarray:
     w[topo.wrist_boundary, 0] = 1.0
     for i, chain in enumerate(anatomy.CHAINS):
         w[palm, chain[0]] += pull[:, i]
-        starts = [0.0] + [s for (_, k, t), s in zip(topo.digit_rings[i], _digit_arc(topo, sk, i)) if t == 0 and k > 0]
-        for (ring, _, _), s in zip(topo.digit_rings[i][1:], _digit_arc(topo, sk, i)[1:]):
+        arc = _digit_arc(topo, sk, i)
+        starts = [0.0] + [s for (_, k, t), s in zip(topo.digit_rings[i], arc, strict=True) if t == 0 and k > 0]
+        for (ring, _, _), s in zip(topo.digit_rings[i][1:], arc[1:], strict=True):
             blend = [_BASE_BLEND[i]] + [_JOINT_BLEND] * 2
-            t = [1.0] + [float(_smoothstep((s - s0 + b) / (2 * b))) for s0, b in zip(starts, blend)] + [0.0]
+            ramps = [float(_smoothstep((s - s0 + b) / (2 * b))) for s0, b in zip(starts, blend, strict=True)]
+            t = [1.0] + ramps + [0.0]
             w[ring] = 0.0
             w[ring, 0] = t[0] - t[1]
             for pos, j in enumerate(chain):
@@ -427,7 +430,7 @@ def joint_regressor(topo: Topology) -> np.ndarray:
     reg[0, wrist] = 1.0 / len(wrist)
     for i, chain in enumerate(anatomy.CHAINS):
         joint_rings = [r for r, k, t in topo.digit_rings[i] if t == 0]
-        for j, ring in zip(chain, joint_rings):
+        for j, ring in zip(chain, joint_rings, strict=True):
             reg[j, ring] = 1.0 / len(ring)
     return reg
 
@@ -436,7 +439,7 @@ def _tip_permutation(topo: Topology) -> np.ndarray:
     """Vertex order (new index -> old index) that puts each fingertip pole at MANO's tip index."""
     order = np.arange(NUM_VERTS)
     slots = (1, 2, 4, 3, 0)  # chain digit -> position in TIP_VERTICES
-    for pole, slot in zip(topo.poles, slots):
+    for pole, slot in zip(topo.poles, slots, strict=True):
         here = int(np.flatnonzero(order == pole)[0])
         target = TIP_VERTICES[slot]
         order[here], order[target] = order[target], order[here]

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from pipeline.hand.rotations import matrix_to_quaternion, quaternion_multiply
+from pipeline.core.rotations import matrix_to_quaternion, quaternion_multiply
 
 
 @dataclass(frozen=True)

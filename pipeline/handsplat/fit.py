@@ -3,31 +3,30 @@
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 from torch import Tensor
 
+from pipeline.core.views import Views, load_views
 from pipeline.hand import HandAsset, HandLayer
 from pipeline.handsplat.binding import FaceFrames, face_frames, pose_gaussians
 from pipeline.handsplat.model import bind_to_faces, faces_of
 from pipeline.splat.densify import DensifySettings
-from pipeline.splat.fit import FitSettings, Views, evaluate, fit
+from pipeline.splat.fit import FitSettings, evaluate, fit, with_iterations
 from pipeline.splat.gaussians import Gaussians, observed_colors
-from pipeline.splat.objects import load_views
 
-
-def _default_fit() -> FitSettings:
-    # local units: a Gaussian's position and scale are in multiples of its face's k (about 6 mm)
-    return FitSettings(iterations=1000, lr_means=2e-3, lr_scales=1e-2, lr_sh0=1e-2, lr_shN=1e-3,
-                       densify=DensifySettings(start=150, stop=800, every=100, small_scale=0.5, large_scale=4.0))
+# The hand fit as tuned: 400 steps densifying from 15% to 80% of the run every 40 steps, in local units (a
+# Gaussian's position and scale are in multiples of its face's k, about 6 mm).
+HAND_FIT = FitSettings(iterations=400, lr_means=2e-3, lr_scales=1e-2, lr_sh0=1e-2, lr_shN=1e-3,
+                       densify=DensifySettings(start=60, stop=320, every=40, small_scale=0.5, large_scale=4.0))
 
 
 @dataclass(frozen=True)
 class HandFitSettings:
-    """Gaussians per face, colour degree, optimiser settings and the binding regularisers.
+    """Gaussians per face, colour degree, steps, backend, seed (params: fit_hand) and the binding regularisers.
 
     The regularisers keep Gaussians near their faces, as GaussianAvatars does: position_weight x the
     mean excess of |local position| over position_limit, and scale_weight x the mean excess of the
@@ -36,11 +35,17 @@ class HandFitSettings:
 
     per_face: int = 2
     sh_degree: int = 1
-    fit: FitSettings = field(default_factory=_default_fit)
+    iterations: int = 400
+    backend: str = "auto"
+    seed: int = 0
     position_weight: float = 0.01
     position_limit: float = 1.0
     scale_weight: float = 1.0
     scale_limit: float = 0.6
+
+    def fit(self) -> FitSettings:
+        """HAND_FIT run for iterations steps (densifying over the same fractions of the run), on backend, from seed."""
+        return dataclasses.replace(with_iterations(HAND_FIT, self.iterations), backend=self.backend, seed=self.seed)
 
 
 def pose_frames(asset: HandAsset, hand_poses: np.ndarray) -> FaceFrames:
@@ -104,19 +109,11 @@ def fit_hand(asset: HandAsset, view_rows: list[dict], poses: list[dict], s: Hand
     test, _ = load_views(test_rows, base)
     train_place = placement(frames, torch.as_tensor([row_of_pose[r["pose_id"]] for r in train_rows]))
     test_place = placement(frames, torch.as_tensor([row_of_pose[r["pose_id"]] for r in test_rows]))
-    model = bind_to_faces(asset, s.per_face, s.sh_degree, s.fit.seed)
+    settings = s.fit()
+    model = bind_to_faces(asset, s.per_face, s.sh_degree, settings.seed)
     _colour_init(model, train, depths, train_place)
-    fit(model, train, s.fit, 1.0, place=train_place, penalty=penalty(s))
-    renders, psnr, ssim = evaluate(model, test, s.fit, place=test_place)
+    fit(model, train, settings, 1.0, place=train_place, penalty=penalty(s))
+    renders, psnr, ssim = evaluate(model, test, settings, place=test_place)
     scores = [{"view_id": r["view_id"], "pose_id": r["pose_id"], "psnr": float(p), "ssim": float(q)}
-              for r, p, q in zip(test_rows, psnr, ssim)]
-    return model, scores, list(zip(test.images.numpy(), renders.numpy()))
-
-
-def quick(s: HandFitSettings, iterations: int) -> HandFitSettings:
-    """s with a shorter schedule (densification scaled along), for tests and previews."""
-    ratio = iterations / s.fit.iterations
-    d = s.fit.densify
-    densify = dataclasses.replace(d, start=int(d.start * ratio), stop=int(d.stop * ratio),
-                                  every=max(1, int(d.every * ratio)))
-    return dataclasses.replace(s, fit=dataclasses.replace(s.fit, iterations=iterations, densify=densify))
+              for r, p, q in zip(test_rows, psnr, ssim, strict=True)]
+    return model, scores, list(zip(test.images.numpy(), renders.numpy(), strict=True))

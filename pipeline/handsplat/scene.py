@@ -12,8 +12,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
+from pipeline.core.rotations import matrix_to_quaternion, quaternion_multiply
 from pipeline.hand import HandLayer
-from pipeline.hand.rotations import matrix_to_quaternion, quaternion_multiply
 from pipeline.handsplat.binding import face_frames, pose_gaussians
 from pipeline.splat.gaussians import Gaussians
 from pipeline.splat.render import render

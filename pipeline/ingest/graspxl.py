@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import safe_pickle
-from pipeline.ingest.meshes import MESH_SUFFIXES
+from pipeline.core import safe_pickle
+from pipeline.core.ids import is_safe_id
+from pipeline.core.meshes import MESH_SUFFIXES
 
-SAFE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,127}$")
 SEQUENCE_FILE = re.compile(r"^mano_(\d+)\.npy$")
 CONVENTIONS = ("original", "tabletop")
 FPS = 100.0
@@ -47,11 +47,6 @@ class Sequence:
     hand_trans: np.ndarray  # [T, 3]
     object_rot: np.ndarray  # [T, 3]
     object_trans: np.ndarray  # [T, 3]
-
-
-def is_safe_id(name: str) -> bool:
-    """Whether a folder name can serve as an object id (no separators, spaces or dot-only names)."""
-    return bool(SAFE_ID.match(name)) and set(name) != {"."}
 
 
 def find_objects(root: Path) -> tuple[list[ObjectEntry], list[tuple[str, Path, str]]]:
@@ -92,7 +87,8 @@ def _array(group: dict, key: str, width: int, where: str) -> np.ndarray:
         raise SequenceError(f"missing key '{where}.{key}'")
     arr = np.asarray(group[key])
     if arr.dtype.kind not in "fiu" or arr.ndim != 2 or arr.shape[1] != width:
-        raise SequenceError(f"'{where}.{key}' has shape {arr.shape} and dtype {arr.dtype}, expected (T, {width}) numbers")
+        raise SequenceError(f"'{where}.{key}' has shape {arr.shape} and dtype {arr.dtype}, "
+                            f"expected (T, {width}) numbers")
     if not np.isfinite(arr).all():
         raise SequenceError(f"'{where}.{key}' holds NaN or infinite values")
     return arr.astype(np.float32)

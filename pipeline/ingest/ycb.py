@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pipeline.ingest.graspxl import is_safe_id
-from pipeline.ingest.meshes import MESH_SUFFIXES
+from pipeline.core.ids import is_safe_id
+from pipeline.core.meshes import MESH_SUFFIXES
 
 # Preferred mesh inside one object's folder, best first.
 CANDIDATES = (

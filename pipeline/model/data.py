@@ -12,8 +12,9 @@ import torch
 from PIL import Image
 from torch import Tensor
 
-from pipeline.camera import row_cameras
-from pipeline.hand.rotations import axis_angle_to_matrix
+from pipeline.core.camera import row_cameras
+from pipeline.core.rotations import axis_angle_to_matrix
+from pipeline.hand.frames import to_camera
 
 
 @dataclass
@@ -49,24 +50,6 @@ class Examples:
 
 def _image(path: Path, size: int) -> np.ndarray:
     return np.asarray(Image.open(path).convert("RGB").resize((size, size), Image.BILINEAR), np.float32) / 255
-
-
-def to_camera(rot_obj: Tensor, transl_obj: Tensor, wrist_offset: Tensor, cam_to_object: Tensor) -> tuple:
-    """MANO global rotation [N, 3, 3] and translation [N, 3] from the object frame to the camera frame.
-
-    MANO rotates about the wrist J0, so the translation moves with the wrist: t' = R_c (J0 + t) + t_c - J0.
-    """
-    w2c = torch.linalg.inv(cam_to_object)
-    rc, tc = w2c[:, :3, :3], w2c[:, :3, 3]
-    wrist = torch.einsum("nij,nj->ni", rc, wrist_offset + transl_obj) + tc
-    return rc @ rot_obj, wrist - wrist_offset
-
-
-def to_object(rot_cam: Tensor, transl_cam: Tensor, wrist_offset: Tensor, cam_to_object: Tensor) -> tuple:
-    """The inverse of to_camera: camera-frame MANO rotation and translation back in the object frame."""
-    rc, tc = cam_to_object[:, :3, :3], cam_to_object[:, :3, 3]
-    wrist = torch.einsum("nij,nj->ni", rc, wrist_offset + transl_cam) + tc
-    return rc @ rot_cam, wrist - wrist_offset
 
 
 def load_examples(grasps: pa.Table, views: pa.Table, size: int, base: Path,

@@ -11,15 +11,20 @@ import pyarrow as pa
 import torch
 from torch import Tensor
 
-from pipeline import tables
+from pipeline.core import tables
+from pipeline.core.rotations import matrix_to_axis_angle
 from pipeline.hand import HandAsset, HandLayer
-from pipeline.hand.rotations import axis_angle_to_matrix, matrix_to_axis_angle
 from pipeline.handsplat.model import from_splats
 from pipeline.model.backbone import BackboneChoice, build_backbone
 from pipeline.model.data import Examples, load_examples
 from pipeline.model.head import HeadConfig
-from pipeline.model.metrics import (mean_joint_error_cm, nearest_neighbours, project_to_rotation, rotation_error_deg,
-                                    translation_error_cm)
+from pipeline.model.metrics import (
+    mean_joint_error_cm,
+    nearest_neighbours,
+    project_to_rotation,
+    rotation_error_deg,
+    translation_error_cm,
+)
 from pipeline.model.regressor import GraspRegressor, Prediction
 from pipeline.splat.gaussians import Gaussians
 from pipeline.splat.ply import read_ply
@@ -92,7 +97,7 @@ def predict(model: GraspRegressor, inputs: Tensor, frozen: bool) -> tuple[Predic
 
 def mean_grasp(e: Examples, train: list[int], layer: HandLayer, count: int) -> Prediction:
     """The training-set mean grasp (chordal means of rotations, mean translation), repeated count times."""
-    joints = axis_angle_to_matrix((e.hand_pose[train] + layer.hands_mean).reshape(-1, 15, 3))
+    joints = layer.full_pose(e.hand_pose[train])
     wrist = project_to_rotation(e.wrist_rot[train].mean(0))
     joint_rots = project_to_rotation(joints.mean(0))
     transl = e.transl[train].mean(0)
@@ -104,27 +109,27 @@ def retrieval(e: Examples, train: list[int], query: list[int], feats: Tensor, la
     """Each query takes the grasp of the training image nearest by mean-pooled backbone feature."""
     pooled = feats.mean((1, 2))
     nn_idx = torch.as_tensor(train)[nearest_neighbours(pooled[train], pooled[query])]
-    joints = axis_angle_to_matrix((e.hand_pose[nn_idx] + layer.hands_mean).reshape(-1, 15, 3))
+    joints = layer.full_pose(e.hand_pose[nn_idx])
     return Prediction(e.wrist_rot[nn_idx], joints, e.transl[nn_idx], torch.zeros(len(query), 3),
                       torch.zeros(len(query), 21, 2))
 
 
-def score_rows(method: str, variant: str, e: Examples, index: list[int], split: str, p: Prediction,
+def score_rows(method: str, variant: str, e: Examples, index: list[int], split: str, prediction: Prediction,
                layer: HandLayer) -> list[dict]:
     """predictions-table rows of one method on one set, with per-grasp errors."""
     with torch.no_grad():
         gt = layer(e.wrist_rot[index], e.hand_pose[index], e.betas[index], e.transl[index]).joints21
-        pred = layer(p.wrist_rot, p.joint_rots, e.betas[index], p.transl).joints21
+        pred = layer(prediction.wrist_rot, prediction.joint_rots, e.betas[index], prediction.transl).joints21
     mje = mean_joint_error_cm(pred, gt)
-    rre = rotation_error_deg(p.wrist_rot, e.wrist_rot[index])
-    te = translation_error_cm(p.transl, e.transl[index])
-    pose = (matrix_to_axis_angle(p.joint_rots).reshape(-1, 45) - layer.hands_mean).numpy()
+    rre = rotation_error_deg(prediction.wrist_rot, e.wrist_rot[index])
+    te = translation_error_cm(prediction.transl, e.transl[index])
+    pose = (matrix_to_axis_angle(prediction.joint_rots).reshape(-1, 45) - layer.hands_mean).numpy()
     rows = []
     for k, i in enumerate(index):
         rows.append({"method": method, "variant": variant, "grasp_id": e.grasp_ids[i], "object_id": e.object_ids[i],
-                     "split": split, "pred_global_orient": matrix_to_axis_angle(p.wrist_rot[k]).numpy(),
+                     "split": split, "pred_global_orient": matrix_to_axis_angle(prediction.wrist_rot[k]).numpy(),
                      "gt_global_orient": matrix_to_axis_angle(e.wrist_rot[i]).numpy(), "pred_hand_pose": pose[k],
-                     "gt_hand_pose": e.hand_pose[i].numpy(), "pred_transl": p.transl[k].numpy(),
+                     "gt_hand_pose": e.hand_pose[i].numpy(), "pred_transl": prediction.transl[k].numpy(),
                      "gt_transl": e.transl[i].numpy(), "pred_joints": pred[k].reshape(-1).numpy(),
                      "gt_joints": gt[k].reshape(-1).numpy(), "mje_cm": float(mje[k]), "rre_deg": float(rre[k]),
                      "transl_cm": float(te[k])})

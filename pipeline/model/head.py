@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor, nn
 
-from pipeline.hand.rotations import matrix_to_rotation_6d
+from pipeline.core.rotations import matrix_to_rotation_6d
 
 JOINTS = 21
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 from torch import Tensor, nn
 
-from pipeline.hand.rotations import rotation_6d_to_matrix
+from pipeline.core.rotations import rotation_6d_to_matrix
 from pipeline.model.head import GraspHead, HeadConfig
 
 

@@ -13,11 +13,11 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
-from pipeline import atomic
+from pipeline.core import atomic
 from pipeline.hand import HandLayer
-from pipeline.hand.rotations import axis_angle_to_matrix
+from pipeline.hand.frames import to_object
 from pipeline.handsplat.scene import render_scene
-from pipeline.model.data import Examples, GraspViews, project, to_object
+from pipeline.model.data import Examples, GraspViews, project
 from pipeline.model.distributed import World, all_ranks_sum, rank_share, wrap
 from pipeline.model.losses import WEIGHTS, ManoTerms, alpha_schedule, image_loss, mano_losses
 from pipeline.model.regressor import GraspRegressor, Prediction
@@ -33,16 +33,16 @@ class TrainSettings:
     input projection and heatmap sharpness (at 1e-3 its attention collapses to the mean grasp). Weight decay
     1e-2 and the step decay (x0.7) are the paper's."""
 
-    epochs: int = 30
-    batch_size: int = 8
+    epochs: int = 20
+    batch_size: int = 16
     lr: float = 1e-3
     attention_lr: float = 1e-4
     weight_decay: float = 1e-2
-    lr_step: int = 10
+    lr_step: int = 7
     lr_gamma: float = 0.7
     photometric: bool = True
-    photometric_warmup: int = 0  # epochs of the MANO loss alone before the alpha schedule starts (the paper: 0)
-    photometric_samples: int = 4  # batch members rendered for L_img per step (rendering dominates the step)
+    photometric_warmup: int = 10  # epochs of the MANO loss alone before the alpha schedule starts (the paper: 0)
+    photometric_samples: int = 2  # batch members rendered for L_img per step (rendering dominates the step)
     render_size: int = 48
     weights: dict = field(default_factory=lambda: dict(WEIGHTS))
     seed: int = 0
@@ -61,30 +61,30 @@ def mano_targets(layer: HandLayer, e: Examples, index: Tensor, transl_mean: Tens
     """Ground-truth vertices and joints (mm), rotations and normalised translation of examples index."""
     with torch.no_grad():
         out = layer(e.wrist_rot[index], e.hand_pose[index], e.betas[index], e.transl[index])
-        joints = axis_angle_to_matrix((e.hand_pose[index] + layer.hands_mean).reshape(-1, 15, 3))
+        joints = layer.full_pose(e.hand_pose[index])
     return ManoTerms(verts=out.vertices * 1000, joints=out.joints21 * 1000,
                      rotations=torch.cat([e.wrist_rot[index, None], joints], 1),
                      transl=(e.transl[index] - transl_mean) / transl_std,
                      joints2d=project(out.joints21, e.intrinsics[index]).clamp(0, 1))
 
 
-def predicted_terms(layer: HandLayer, p: Prediction, betas: Tensor) -> ManoTerms:
-    out = layer(p.wrist_rot, p.joint_rots, betas, p.transl)
+def predicted_terms(layer: HandLayer, pred: Prediction, betas: Tensor) -> ManoTerms:
+    out = layer(pred.wrist_rot, pred.joint_rots, betas, pred.transl)
     return ManoTerms(verts=out.vertices * 1000, joints=out.joints21 * 1000,
-                     rotations=torch.cat([p.wrist_rot[:, None], p.joint_rots], 1), transl=p.transl_norm,
-                     joints2d=p.joints2d)
+                     rotations=torch.cat([pred.wrist_rot[:, None], pred.joint_rots], 1), transl=pred.transl_norm,
+                     joints2d=pred.joints2d)
 
 
-def photometric(p: Prediction, e: Examples, index: Tensor, views: GraspViews, hand: Gaussians,
+def photometric(pred: Prediction, e: Examples, index: Tensor, views: GraspViews, hand: Gaussians,
                 objects: dict[str, Gaussians], layer: HandLayer, s: TrainSettings, gen: torch.Generator) -> Tensor:
     """L_img of the predicted hands with their objects' 3DGS, each from one random predefined view."""
-    rot, transl = to_object(p.wrist_rot, p.transl, e.wrist_offset[index], e.cam_to_object[index])
+    rot, transl = to_object(pred.wrist_rot, pred.transl, e.wrist_offset[index], e.cam_to_object[index])
     picks = [int(torch.randint(len(views.images[e.grasp_ids[i]]), (1,), generator=gen)) for i in index]
     gids = [e.grasp_ids[i] for i in index]
-    viewmats = torch.stack([views.viewmats[g][k:k + 1] for g, k in zip(gids, picks)])
-    Ks = torch.stack([views.Ks[g][k:k + 1] for g, k in zip(gids, picks)])
-    targets = torch.stack([views.images[g][k] for g, k in zip(gids, picks)])
-    out = render_scene(hand, layer, layer.faces, rot, p.joint_rots, e.betas[index], transl,
+    viewmats = torch.stack([views.viewmats[g][k:k + 1] for g, k in zip(gids, picks, strict=True)])
+    Ks = torch.stack([views.Ks[g][k:k + 1] for g, k in zip(gids, picks, strict=True)])
+    targets = torch.stack([views.images[g][k] for g, k in zip(gids, picks, strict=True)])
+    out = render_scene(hand, layer, layer.faces, rot, pred.joint_rots, e.betas[index], transl,
                        [objects[e.object_ids[i]] for i in index], None, viewmats, Ks, s.render_size, s.render_size,
                        torch.ones(3, device=targets.device), s.backend)
     return image_loss(out.rgb[:, 0], targets)
@@ -113,13 +113,13 @@ def train(model: GraspRegressor, e: Examples, inputs: Tensor, views: GraspViews 
         sums: dict[str, float] = {"examples": 0.0}
         for first in range(0, len(order), s.batch_size):
             index = order[first:first + s.batch_size]
-            p = net(inputs[index], features=cached)
-            terms = mano_losses(predicted_terms(layer, p, e.betas[index]),
+            pred = net(inputs[index], features=cached)
+            terms = mano_losses(predicted_terms(layer, pred, e.betas[index]),
                                 mano_targets(layer, e, index, model.transl_mean, model.transl_std), s.weights)
             loss = alpha * terms["mano"] + terms["joints2d"]  # the 2D term (ours) is not scheduled
             if s.photometric and alpha < 1 and views is not None:
                 few = slice(0, s.photometric_samples)
-                terms["img"] = photometric(_first(p, few), e, index[few], views, hand, objects, layer, s, gen)
+                terms["img"] = photometric(_first(pred, few), e, index[few], views, hand, objects, layer, s, gen)
                 loss = loss + (1 - alpha) * terms["img"]
             terms["total"] = loss
             optimizer.zero_grad(set_to_none=True)
@@ -153,8 +153,9 @@ def param_groups(model: GraspRegressor, s: TrainSettings) -> list[dict]:
     return [{"params": rest, "lr": s.lr}, {"params": attention, "lr": s.attention_lr}]
 
 
-def _first(p: Prediction, few: slice) -> Prediction:
-    return Prediction(p.wrist_rot[few], p.joint_rots[few], p.transl[few], p.transl_norm[few], p.joints2d[few])
+def _first(pred: Prediction, few: slice) -> Prediction:
+    return Prediction(pred.wrist_rot[few], pred.joint_rots[few], pred.transl[few], pred.transl_norm[few],
+                      pred.joints2d[few])
 
 
 def _save(path: Path, key: str, model, optimizer, scheduler, gen, epoch: int, history: list) -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pipeline import atomic
+from pipeline.core import atomic
 from pipeline.ingest.graspxl import EMBEDDED_MARKER
 from pipeline.objects.export import write_textured_obj
 from pipeline.objects.families import FAMILIES

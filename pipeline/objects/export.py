@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import atomic
+from pipeline.core import atomic
 from pipeline.objects.surfaces import UVMesh
 
 

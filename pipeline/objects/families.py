@@ -13,7 +13,7 @@ def _polyline(points: list[tuple[float, float]], step: float = 0.006) -> np.ndar
     """Resample a profile [K, 2] so no segment is longer than step, keeping its corners."""
     pts = np.asarray(points, dtype=np.float64)
     out = [pts[0]]
-    for a, b in zip(pts[:-1], pts[1:]):
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
         n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
         out += [a + (b - a) * t for t in np.arange(1, n + 1) / n]
     return np.array(out)

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.ingest import graspxl, meshes, ycb
-from pipeline.ingest.dataset import Rejects, display_path
+from pipeline.core import meshes
+from pipeline.core.rejects import Rejects, display_path
+from pipeline.ingest import graspxl, ycb
 from pipeline.objects.export import write_textured_obj
 from pipeline.objects.surfaces import UVMesh
 
@@ -32,10 +33,10 @@ def import_meshes(mesh_root: Path, units: str, out_root: Path, base: Path, rejec
         except meshes.MeshError as exc:
             rejects.add("object", object_id, display_path(path, base), str(exc))
             continue
-        loaded.append((object_id, path, info))
-    scale = meshes.detect_scale([float(np.ptp(i.vertices, axis=0).max()) for _, _, i in loaded], units)
+        loaded.append((object_id, info))
+    scale = meshes.detect_scale([float(np.ptp(i.vertices, axis=0).max()) for _, i in loaded], units)
     written = []
-    for object_id, path, info in loaded:
+    for object_id, info in loaded:
         verts = info.vertices * scale
         verts -= (verts.max(axis=0) + verts.min(axis=0)) / 2
         found = meshes.uv_texture(info.mesh)

@@ -33,7 +33,7 @@ def concat(meshes: list[UVMesh]) -> UVMesh:
     """One mesh holding all the given meshes."""
     offsets = np.cumsum([0] + [len(m.vertices) for m in meshes[:-1]])
     return UVMesh(np.concatenate([m.vertices for m in meshes]),
-                  np.concatenate([m.faces + o for m, o in zip(meshes, offsets)]),
+                  np.concatenate([m.faces + o for m, o in zip(meshes, offsets, strict=True)]),
                   np.concatenate([m.uv for m in meshes]))
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.camera import look_at
+from pipeline.core.camera import look_at
 
 
 def intrinsics(width: int, height: int, fov_deg: float) -> tuple[float, float, float, float]:

@@ -9,7 +9,7 @@ import pyarrow as pa
 import torch
 import trimesh
 
-from pipeline import camera, tables
+from pipeline.core import camera, tables
 from pipeline.hand import HandLayer, anatomy
 from pipeline.hand.asset import HandAsset
 from pipeline.render.cameras import orbit

@@ -7,9 +7,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from pipeline import preview
-from pipeline.ingest.dataset import display_path
-from pipeline.render import images
+from pipeline.core import preview, views
+from pipeline.core.rejects import display_path
 from pipeline.render.cameras import intrinsics
 from pipeline.render.renderer import Frame
 
@@ -17,9 +16,9 @@ from pipeline.render.renderer import Frame
 def write_view(frame: Frame, out: Path, view_id: str, base: Path) -> dict:
     """Write <view_id>_{rgb,depth,mask}.png into out; returns their paths for the views table."""
     paths = {k: out / f"{view_id}_{k}.png" for k in ("rgb", "depth", "mask")}
-    images.write_rgb(paths["rgb"], frame.rgb)
-    images.write_depth(paths["depth"], frame.depth)
-    images.write_labels(paths["mask"], frame.labels)
+    views.write_rgb(paths["rgb"], frame.rgb)
+    views.write_depth(paths["depth"], frame.depth)
+    views.write_labels(paths["mask"], frame.labels)
     return {"image_path": display_path(paths["rgb"], base), "depth_path": display_path(paths["depth"], base),
             "mask_path": display_path(paths["mask"], base)}
 

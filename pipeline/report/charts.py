@@ -7,7 +7,7 @@ from pathlib import Path
 
 import vl_convert
 
-from pipeline import atomic
+from pipeline.core import atomic
 
 _SCHEMA = "https://vega.github.io/schema/vega-lite/v5.json"  # an identifier in the spec, never fetched
 

@@ -7,7 +7,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pipeline import tables
+from pipeline.core import tables
 
 
 @dataclass

@@ -9,13 +9,13 @@ import mujoco
 import numpy as np
 import torch
 
+from pipeline.core.views import load_views
 from pipeline.hand import HandAsset, HandLayer
 from pipeline.handsplat.model import faces_of
 from pipeline.handsplat.scene import render_scene
-from pipeline.sim.dataset import GraspToTest, TrialRunner
+from pipeline.sim.runner import GraspToTest, TrialRunner
 from pipeline.sim.trial import close_hand
 from pipeline.splat.gaussians import Gaussians
-from pipeline.splat.objects import load_views
 
 
 @torch.no_grad()

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
 # joints21 indices of each finger's three joints and its tip (MANO's skeleton order, tips from 16 on)
 FINGERS = {"thumb": (13, 14, 15, 16), "index": (1, 2, 3, 17), "middle": (4, 5, 6, 18), "ring": (10, 11, 12, 19),
            "pinky": (7, 8, 9, 20)}

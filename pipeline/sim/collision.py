@@ -1,5 +1,6 @@
 """Collision parts of objects: MuJoCo treats every mesh geom as its convex hull, so a concave object is split
 into convex parts with CoACD (once per object, cached as OBJ files); a nearly convex one is its own hull."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -12,10 +13,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from pipeline import atomic
-from pipeline.executor import map_ordered
-from pipeline.ingest import meshes
-from pipeline.ingest.dataset import display_path
+from pipeline.core import atomic
 
 log = logging.getLogger("grasplat.sim")
 CACHE_FOLDER = "collision_cache"  # in the synthesiser's report folder: its check's decompositions, for reuse
@@ -125,25 +123,3 @@ def volume_ratio(parts: list, mesh: trimesh.Trimesh) -> float:
     if not solid.is_watertight or solid.volume <= 0:
         return float("nan")
     return float(sum(trimesh.Trimesh(v, f).convex_hull.volume for v, f in parts) / solid.volume)
-
-
-def _decompose_task(job: tuple) -> tuple[dict | None, tuple | None]:
-    obj, s, out, base, cache = job
-    try:
-        mesh = meshes.load_object_mesh(obj, base)
-    except (meshes.MeshError, ValueError, OSError) as exc:
-        return None, ("object", obj["object_id"], display_path(base / obj["mesh_path"], base), f"cannot load: {exc}")
-    d = decompose(mesh, s, cache, store=False)
-    paths = write_parts(out / obj["object_id"], d.parts)
-    return {"object_id": obj["object_id"], "method": d.method, "parts": len(d.parts),
-            "part_paths": [display_path(p, base) for p in paths], "volume_ratio": volume_ratio(d.parts, mesh),
-            "note": d.note}, None
-
-
-def decompose_objects(objects: list[dict], s: DecompositionSettings, out: Path, base: Path,
-                      workers: int = 1, cache: Path | None = None) -> tuple[list[dict], list[tuple]]:
-    """Collision rows of every objects-table row (parts in out/<object_id>/), and (kind, item, file, reason)
-    rejects for meshes that cannot be loaded; cache: where earlier decompositions are looked up (read only)."""
-    jobs = [(o, s, out, base, cache) for o in objects]
-    results = map_ordered(_decompose_task, jobs, workers, desc="collision")
-    return [r for r, _ in results if r], [p for _, p in results if p]

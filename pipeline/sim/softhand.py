@@ -54,22 +54,23 @@ class SoftHandSettings:
     max_withdraw: float = 0.04  # m the open hand may be moved back along its palm normal to clear the object
 
 
-def _capsule(body, name: str, end: np.ndarray, p: Physics) -> None:
+def _capsule(body, name: str, end: np.ndarray, physics: Physics) -> None:
     body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[FINGER_RADIUS, 0, 0],
-                  fromto=[0, 0, 0, *end.tolist()], density=1000.0, rgba=[0.2, 0.2, 0.2, 1], **contact(p, hand=True))
+                  fromto=[0, 0, 0, *end.tolist()], density=1000.0, rgba=[0.2, 0.2, 0.2, 1],
+                  **contact(physics, hand=True))
 
 
 def _knuckle(root, name: str, base: np.ndarray, axis: np.ndarray, limits: tuple[float, float], rest: float,
-             link: np.ndarray, p: Physics, s: SoftHandSettings):
+             link: np.ndarray, physics: Physics, s: SoftHandSettings):
     """A knuckle body at base, hinged about axis and sprung to rest (rad), with a link capsule to link [3]."""
     body = root.add_body(name=f"{name}_knuckle", pos=np.asarray(base, float).tolist())
     body.add_joint(name=f"{name}_knuckle", type=mujoco.mjtJoint.mjJNT_HINGE, axis=axis.tolist(), range=list(limits),
-                   stiffness=s.knuckle_stiffness, springref=rest, damping=p.damping, armature=p.armature)
-    _capsule(body, f"{name}_knuckle", link, p)
+                   stiffness=s.knuckle_stiffness, springref=rest, damping=physics.damping, armature=physics.armature)
+    _capsule(body, f"{name}_knuckle", link, physics)
     return body
 
 
-def _chain(parent, name: str, base: np.ndarray, direction: np.ndarray, lengths, axis: np.ndarray, p: Physics,
+def _chain(parent, name: str, base: np.ndarray, direction: np.ndarray, lengths, axis: np.ndarray, physics: Physics,
            s: SoftHandSettings) -> list[str]:
     """A finger of capsule phalanges from base along direction, each hinged about axis; returns joint names."""
     joints, pos = [], np.asarray(base, float)
@@ -77,8 +78,9 @@ def _chain(parent, name: str, base: np.ndarray, direction: np.ndarray, lengths, 
     for k, length in enumerate(lengths):
         body = parent.add_body(name=f"{name}_{k}", pos=pos.tolist())
         body.add_joint(name=f"{name}_{k}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=axis.tolist(),
-                       range=list(FLEXION_RANGE), stiffness=s.stiffness, damping=p.damping, armature=p.armature)
-        _capsule(body, f"{name}_{k}", direction * (length - (FINGER_RADIUS if k == len(lengths) - 1 else 0)), p)
+                       range=list(FLEXION_RANGE), stiffness=s.stiffness, damping=physics.damping,
+                       armature=physics.armature)
+        _capsule(body, f"{name}_{k}", direction * (length - (FINGER_RADIUS if k == len(lengths) - 1 else 0)), physics)
         joints.append(f"{name}_{k}")
         parent, pos = body, direction * length
     return joints
@@ -89,31 +91,31 @@ def _coupling(angle: float, s: SoftHandSettings) -> float:
     return angle * s.knuckle_stiffness / s.tendon_force
 
 
-def add_softhand(spec: mujoco.MjSpec, position: np.ndarray, rotation: np.ndarray, p: Physics,
+def add_softhand(spec: mujoco.MjSpec, position: np.ndarray, rotation: np.ndarray, physics: Physics,
                  s: SoftHandSettings = SoftHandSettings()) -> None:
     """The hand fixed with its palm frame at position [3] and rotation [3, 3] (object frame)."""
     root = spec.worldbody.add_body(name="hand", pos=np.asarray(position).tolist(),
                                    quat=Rotation.from_matrix(rotation).as_quat(scalar_first=True).tolist())
     root.add_geom(name="palm_0", type=mujoco.mjtGeom.mjGEOM_BOX, size=PALM_HALF.tolist(), pos=[0, -0.005, PALM_HALF[2]],
-                  density=1000.0, rgba=[0.2, 0.2, 0.2, 1], **contact(p, hand=True))
+                  density=1000.0, rgba=[0.2, 0.2, 0.2, 1], **contact(physics, hand=True))
     tendon = spec.add_tendon(name="synergy")
     y, z = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
     spread = math.radians(s.spread_deg)
     for name, (base, lengths, sign) in FINGERS.items():
         knuckle = _knuckle(root, name, np.asarray(base), (sign or 1.0) * y, (-ABDUCTION_RANGE, ABDUCTION_RANGE),
-                           -spread * abs(sign), KNUCKLE_LINK * z, p, s)
+                           -spread * abs(sign), KNUCKLE_LINK * z, physics, s)
         if sign:
             tendon.wrap_joint(f"{name}_knuckle", _coupling(spread, s))
-        for joint in _chain(knuckle, name, KNUCKLE_LINK * z, z, lengths, np.cross(z, y), p, s):
+        for joint in _chain(knuckle, name, KNUCKLE_LINK * z, z, lengths, np.cross(z, y), physics, s):
             tendon.wrap_joint(joint, s.moment_arm)
     direction = THUMB_DIRECTION / np.linalg.norm(THUMB_DIRECTION)
     thumb = _knuckle(root, "thumb", THUMB_BASE, -z, FLEXION_RANGE, 0.0, (THUMB_KNUCKLE - FINGER_RADIUS) * direction,
-                     p, s)
+                     physics, s)
     tendon.wrap_joint("thumb_knuckle", _coupling(math.radians(s.opposition_deg), s))
     first = THUMB_BASE + THUMB_KNUCKLE * direction
     palm_target = np.array([0.02, 0.04, 0.08])  # above the ring finger's base: where the thumb opposes
     axis = flexion_axis(direction, direction, (palm_target - first) / np.linalg.norm(palm_target - first))
-    for joint in _chain(thumb, "thumb", THUMB_KNUCKLE * direction, direction, THUMB_LENGTHS, axis, p, s):
+    for joint in _chain(thumb, "thumb", THUMB_KNUCKLE * direction, direction, THUMB_LENGTHS, axis, physics, s):
         tendon.wrap_joint(joint, s.moment_arm)
     act = spec.add_actuator(name="synergy", target="synergy", trntype=mujoco.mjtTrn.mjTRN_TENDON)
     act.gainprm[0] = s.tendon_force

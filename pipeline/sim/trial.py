@@ -1,6 +1,7 @@
 """The trial protocol: reject a hand inside the object at the grasp, close the hand from its pre-grasp on the
 weightless object (held in place while the fingers close), count the fingers touching it (the paper's rule),
-then release it and hold against a force along +-x, +-y, +-z (the stricter rule)."""
+then release it and hold against a force along +-x, +-y, +-z (the stricter rule). A trial whose simulation warns
+(bad accelerations, a full contact buffer, ...) is not scored: it fails as "sim_warning"."""
 
 from __future__ import annotations
 
@@ -22,9 +23,9 @@ class Protocol:
     settle_time: float = 0.1  # s held closed before contacts are read, and again after the object's release
     hold_time: float = 0.5  # s per direction
     hold_force_g: float = 1.0  # force along each direction, in object weights (1: gravity turned six ways)
-    max_penetration: float = 0.01  # m of hand inside the object at the start: failure "penetration"
+    max_penetration_m: float = 0.01  # m of hand inside the object at the start: failure "penetration"
     min_fingers: int = 2  # the paper's rule: at least two fingers touch
-    max_displacement: float = 0.02  # m the object may move in a hold
+    max_displacement_m: float = 0.02  # m the object may move in a hold
     max_rotation_deg: float = 15.0  # degrees the object may turn in a hold
     early_exit: bool = True  # skip the holds once the contact rule has failed (they cannot succeed)
 
@@ -46,7 +47,7 @@ class TrialResult:
 
     contact_success: bool
     hold_success: bool
-    failure: str  # "" | nan_prediction | penetration | few_contacts | pushed_out | dropped
+    failure: str  # "" | nan_prediction | penetration | few_contacts | pushed_out | dropped | sim_warning
     contacts: dict = field(default_factory=dict)  # finger -> touches after closing
     penetration: float = 0.0  # m, at the start
     displacement: list = field(default_factory=list)  # m per direction
@@ -56,6 +57,19 @@ class TrialResult:
     @staticmethod
     def invalid(failure: str, penetration: float = float("nan")) -> "TrialResult":
         return TrialResult(False, False, failure, {f: False for f in FINGER_NAMES}, penetration, [], [], 0.0)
+
+
+def sim_warnings(data: mujoco.MjData) -> list[str]:
+    """The MuJoCo warnings raised so far in data (e.g. mjWARN_BADQACC), by name."""
+    return [mujoco.mjtWarning(i).name for i, w in enumerate(data.warning) if w.number > 0]
+
+
+def _unscored(result: TrialResult, data: mujoco.MjData) -> TrialResult:
+    """result, failed as "sim_warning" (neither rule passes) when its simulation raised a warning."""
+    if sim_warnings(data):
+        result.contact_success = result.hold_success = False
+        result.failure, result.displacement, result.rotation_deg = "sim_warning", [], []
+    return result
 
 
 def geom_owners(model: mujoco.MjModel) -> list[str]:
@@ -86,7 +100,8 @@ def _rotation_deg(q0: np.ndarray, q1: np.ndarray) -> float:
     return math.degrees(2 * math.acos(min(1.0, abs(float(q0 @ q1)))))
 
 
-def run_trial(model: mujoco.MjModel, hand: HandControl, p: Protocol, penetration: float | None = None) -> TrialResult:
+def run_trial(model: mujoco.MjModel, hand: HandControl, protocol: Protocol,
+              penetration: float | None = None) -> TrialResult:
     """One trial of the compiled scene (hand fixed, object free at its start, the hand's joints at the grasp's
     pose when qpos is 0): penetration check at the grasp, then from the pre-grasp close, squeeze and hold.
 
@@ -96,35 +111,35 @@ def run_trial(model: mujoco.MjModel, hand: HandControl, p: Protocol, penetration
     owners = geom_owners(model)
     mujoco.mj_forward(model, data)
     depth = penetration if penetration is not None else deepest_contact(model, data, owners)
-    if depth > p.max_penetration:
+    if depth > protocol.max_penetration_m:
         return TrialResult.invalid("penetration", depth)
     obj = _object_dofs(model)
     pinned = data.qpos[obj[0]].copy()
-    close_hand(model, data, hand, p)
-    settle = max(1, round(p.settle_time / model.opt.timestep))
+    close_hand(model, data, hand, protocol)
+    settle = max(1, round(protocol.settle_time / model.opt.timestep))
     touching = {part for part, dist in hand_object_contacts(model, data, owners) if dist < 1e-3}
     contacts = {f: f in touching for f in FINGER_NAMES}
-    contact_ok = sum(contacts.values()) >= p.min_fingers
+    contact_ok = sum(contacts.values()) >= protocol.min_fingers
     result = TrialResult(contact_ok, False, "", contacts, depth, [], [], float(data.time))
-    if not contact_ok and p.early_exit:
+    if not contact_ok and protocol.early_exit:
         result.failure = "few_contacts"
-        return result
+        return _unscored(result, data)
     data.eq_active[model.equality("pin").id] = 0
     mujoco.mj_step(model, data, nstep=settle)  # released: it settles between the fingers, or is pushed out
-    if np.linalg.norm(data.qpos[obj[0]][:3] - pinned[:3]) > p.max_displacement:
+    if np.linalg.norm(data.qpos[obj[0]][:3] - pinned[:3]) > protocol.max_displacement_m:
         result.failure = "pushed_out"
-        return result
-    _hold(model, data, p, result)
-    if not contact_ok:
-        result.hold_success, result.failure = False, "few_contacts"
-    return result
+    elif not sim_warnings(data):
+        _hold(model, data, protocol, result)
+        if not contact_ok:
+            result.hold_success, result.failure = False, "few_contacts"
+    return _unscored(result, data)
 
 
-def close_hand(model: mujoco.MjModel, data: mujoco.MjData, hand: HandControl, p: Protocol) -> None:
+def close_hand(model: mujoco.MjModel, data: mujoco.MjData, hand: HandControl, protocol: Protocol) -> None:
     """From the pre-grasp, close the hand over close_time on the object held in place, then settle."""
     data.qpos[hand.qpos_index] = hand.open_qpos
-    steps = max(1, round(p.close_time / model.opt.timestep))
-    settle = max(1, round(p.settle_time / model.opt.timestep))
+    steps = max(1, round(protocol.close_time / model.opt.timestep))
+    settle = max(1, round(protocol.settle_time / model.opt.timestep))
     data.eq_active[model.equality("pin").id] = 1  # the object is held, so the first finger cannot push it away
     for k in range(steps + settle):
         data.ctrl[:] = hand.open_ctrl + (hand.closed_ctrl - hand.open_ctrl) * min(1.0, (k + 1) / steps)
@@ -138,13 +153,13 @@ def _object_dofs(model: mujoco.MjModel) -> tuple[slice, slice]:
     return slice(q, q + 7), slice(v, v + 6)
 
 
-def _hold(model: mujoco.MjModel, data: mujoco.MjData, p: Protocol, result: TrialResult) -> None:
+def _hold(model: mujoco.MjModel, data: mujoco.MjData, protocol: Protocol, result: TrialResult) -> None:
     body = model.body("object").id
     qadr = _object_dofs(model)[0].start
     start = mujoco.MjData(model)
     mujoco.mj_copyData(start, model, data)
-    force = p.hold_force_g * 9.81 * float(model.body_subtreemass[body])
-    steps = max(1, round(p.hold_time / model.opt.timestep))
+    force = protocol.hold_force_g * 9.81 * float(model.body_subtreemass[body])
+    steps = max(1, round(protocol.hold_time / model.opt.timestep))
     pos0, quat0 = data.qpos[qadr:qadr + 3].copy(), data.qpos[qadr + 3:qadr + 7].copy()
     for direction in DIRECTIONS:
         mujoco.mj_copyData(data, model, start)
@@ -153,7 +168,9 @@ def _hold(model: mujoco.MjModel, data: mujoco.MjData, p: Protocol, result: Trial
         result.displacement.append(float(np.linalg.norm(data.qpos[qadr:qadr + 3] - pos0)))
         result.rotation_deg.append(_rotation_deg(quat0, data.qpos[qadr + 3:qadr + 7]))
         result.sim_seconds += steps * model.opt.timestep
-    result.hold_success = (max(result.displacement) < p.max_displacement and
-                           max(result.rotation_deg) < p.max_rotation_deg)
+        if sim_warnings(data):
+            return  # unscored by run_trial
+    result.hold_success = (max(result.displacement) < protocol.max_displacement_m and
+                           max(result.rotation_deg) < protocol.max_rotation_deg)
     if not result.hold_success:
         result.failure = "dropped"

@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from pipeline.grasp.dataset import GraspObject
 from pipeline.grasp.synthesize import Try
+from pipeline.grasp.target import GraspObject
 from pipeline.hand.asset import HandAsset
 from pipeline.sim.collision import DecompositionSettings, decompose
-from pipeline.sim.dataset import GraspToTest, MeshDepth, TrialRunner
+from pipeline.sim.runner import GraspToTest, MeshDepth, TrialRunner
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 

@@ -1,7 +1,10 @@
 """A dense, differentiable 3DGS rasteriser in torch with gsplat 1.5.3's semantics, for tiny scenes.
 
-Every pixel is composited against every Gaussian (memory grows as cameras x Gaussians x pixels), so
-it serves as the test oracle (in float64) for faster backends. Semantics follow gsplat's kernels:
+The torch twin of gsplat's reference implementation (gsplat/cuda/_torch_impl.py): project mirrors its
+_fully_fused_projection (and is mirrored by cpu.project), composite its _rasterize_to_pixels (mirrored, tile by
+tile, by reference.composite and cpu.composite). Every pixel is composited against every Gaussian (memory grows as
+cameras x Gaussians x pixels), so it serves as the test oracle (in float64) for faster backends. Semantics follow
+gsplat's kernels (the constants are in constants.py):
 EWA projection with the Jacobian's view-space x/y clamped 30% beyond the image edges,
 eps2d = 0.3 added to the 2D covariance, pixel centres at +0.5, alpha = min(0.999, o exp(-sigma))
 skipped below 1/255, front-to-back by view depth, and a pixel stops before the Gaussian that would
@@ -13,18 +16,12 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-ALPHA_MIN, ALPHA_MAX, T_MIN = 1.0 / 255.0, 0.999, 1e-4
+from pipeline.core.rotations import quat_to_rotmat
+from pipeline.splat.constants import ALPHA_MAX, ALPHA_MIN, EPS2D, FOV_CLAMP, NEAR_PLANE, T_MIN
 
 
-def quat_to_rotmat(quats: Tensor) -> Tensor:  # [N, 4] wxyz, unnormalised -> [N, 3, 3]
-    w, x, y, z = (quats / quats.norm(dim=-1, keepdim=True)).unbind(-1)
-    return torch.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1).reshape(-1, 3, 3)
-
-
-def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, Ks: Tensor, width: int,
-            height: int, eps2d: float = 0.3, near_plane: float = 0.01) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, Ks: Tensor, width: int, height: int,
+            eps2d: float = EPS2D, near_plane: float = NEAR_PLANE) -> tuple[Tensor, Tensor, Tensor, Tensor]:
     """Screen means [C, N, 2], conics [C, N, 3] (a, b, c of the inverse covariance), depths [C, N], valid [C, N].
 
     means: Tensor,  # [N, 3] world
@@ -40,8 +37,10 @@ def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, 
     tz = cam[..., 2]
     safe_z = torch.where(tz > near_plane, tz, torch.ones_like(tz))
     tan_x, tan_y = 0.5 * width / fx, 0.5 * height / fy
-    tx = safe_z * torch.clamp(cam[..., 0] / safe_z, -(cx / fx + 0.3 * tan_x), (width - cx) / fx + 0.3 * tan_x)
-    ty = safe_z * torch.clamp(cam[..., 1] / safe_z, -(cy / fy + 0.3 * tan_y), (height - cy) / fy + 0.3 * tan_y)
+    lo_x, hi_x = -(cx / fx + FOV_CLAMP * tan_x), (width - cx) / fx + FOV_CLAMP * tan_x
+    lo_y, hi_y = -(cy / fy + FOV_CLAMP * tan_y), (height - cy) / fy + FOV_CLAMP * tan_y
+    tx = safe_z * torch.clamp(cam[..., 0] / safe_z, lo_x, hi_x)
+    ty = safe_z * torch.clamp(cam[..., 1] / safe_z, lo_y, hi_y)
     zero = torch.zeros_like(tz)
     jac = torch.stack([fx / safe_z, zero, -fx * tx / safe_z**2, zero, fy / safe_z, -fy * ty / safe_z**2],
                       -1).reshape(*tz.shape, 2, 3)
@@ -54,9 +53,10 @@ def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, 
     return means2d, conics, tz, (tz > near_plane) & (det > 0)
 
 
-def rasterize(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor, valid: Tensor,
+def composite(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor, valid: Tensor,
               width: int, height: int, background: Tensor | None = None) -> tuple[Tensor, Tensor, Tensor]:
-    """Features [C, H, W, D], alpha [C, H, W, 1] and expected depth [C, H, W, 1] by dense compositing.
+    """Features [C, H, W, D], alpha [C, H, W, 1] and expected depth [C, H, W, 1] by dense compositing of every
+    Gaussian marked valid at every pixel.
 
     colors: Tensor,  # [C, N, D] or [N, D], RGB or any features
     opacities: Tensor,  # [N] in [0, 1]

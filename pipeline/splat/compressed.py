@@ -13,8 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.splat.constants import SH_C0
+
 CHUNK = 256  # Gaussians per chunk
-SH_C0 = 0.28209479177387814
 _AXES = ((21, 11), (11, 10), (0, 11))  # (shift, bits) of x, y, z in an 11-10-11 word
 _PACKED = ("packed_position", "packed_rotation", "packed_scale", "packed_color")
 
@@ -71,9 +72,9 @@ def decompress(chunk: np.ndarray, vertex: np.ndarray, sh: np.ndarray | None, sou
         return lo * (1 - t) + hi * t
 
     columns = {}
-    for axis, (shift, bits) in zip("xyz", _AXES):
+    for axis, (shift, bits) in zip("xyz", _AXES, strict=True):
         columns[axis] = lerp(f"min_{axis}", f"max_{axis}", _unorm(words["packed_position"], shift, bits))
-    for k, (channel, shift) in enumerate(zip("rgb", (24, 16, 8))):
+    for k, (channel, shift) in enumerate(zip("rgb", (24, 16, 8), strict=True)):
         value = _unorm(words["packed_color"], shift, 8)
         if f"min_{channel}" in chunk.dtype.names:
             value = lerp(f"min_{channel}", f"max_{channel}", value)
@@ -83,7 +84,7 @@ def decompress(chunk: np.ndarray, vertex: np.ndarray, sh: np.ndarray | None, sou
     alpha = _unorm(words["packed_color"], 0, 8)
     with np.errstate(divide="ignore"):
         columns["opacity"] = np.log(alpha) - np.log1p(-alpha)  # +-inf at 0 and 1: clamped by the reader
-    for k, (axis, (shift, bits)) in enumerate(zip("xyz", _AXES)):
+    for k, (axis, (shift, bits)) in enumerate(zip("xyz", _AXES, strict=True)):
         columns[f"scale_{k}"] = lerp(f"min_scale_{axis}", f"max_scale_{axis}",
                                      _unorm(words["packed_scale"], shift, bits))
     quats = _quaternions(words["packed_rotation"])

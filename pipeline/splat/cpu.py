@@ -16,6 +16,7 @@ import torch
 from torch import Tensor
 
 from pipeline.splat import brute
+from pipeline.splat.constants import EPS2D, NEAR_PLANE
 
 SOURCES = [Path(__file__).parent / "csrc" / name for name in ("project.cpp", "rasterize.cpp")]
 
@@ -58,8 +59,8 @@ class _Project(torch.autograd.Function):
 
 
 def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, Ks: Tensor, width: int, height: int,
-            eps2d: float = 0.3, near_plane: float = 0.01) -> tuple[Tensor, Tensor, Tensor, Tensor]:
-    """brute.project with the C++ kernel: screen means [C, N, 2], conics [C, N, 3], depths [C, N], valid [C, N].
+            eps2d: float = EPS2D, near_plane: float = NEAR_PLANE) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    """brute.project's twin in the C++ kernel: screen means [C, N, 2], conics [C, N, 3], depths [C, N], valid [C, N].
 
     Differentiable w.r.t. means, quats and log_scales; cameras that need gradients take brute.project.
     """
@@ -88,7 +89,8 @@ class _Composite(torch.autograd.Function):
 
 def composite(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor, radii: Tensor,
               width: int, height: int) -> tuple[Tensor, Tensor]:
-    """Features [C, H, W, D] and alpha [C, H, W, 1] with the C++ kernel; arguments as reference.composite."""
+    """Features [C, H, W, D] and alpha [C, H, W, 1] with the C++ kernel: reference.composite's twin, same
+    arguments."""
     load_kernel()
     cams, dtype = means2d.shape[0], means2d.dtype
     out, alpha = _Composite.apply(means2d.contiguous(), conics.contiguous(), colors.contiguous(),

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from pipeline.splat.brute import quat_to_rotmat
+from pipeline.core.rotations import quat_to_rotmat
 from pipeline.splat.gaussians import NAMES, Gaussians
 from pipeline.splat.render import Rendered
 

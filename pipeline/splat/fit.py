@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -9,6 +10,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from pipeline.core.views import Views
 from pipeline.splat.densify import Densifier, DensifySettings
 from pipeline.splat.gaussians import Gaussians
 from pipeline.splat.losses import photometric_loss, psnr, ssim
@@ -17,22 +19,6 @@ from pipeline.splat.render import render
 
 class FitDiverged(RuntimeError):
     """The loss or the parameters stopped being finite."""
-
-
-@dataclass(frozen=True)
-class Views:
-    """Posed images of one scene."""
-
-    images: Tensor  # [V, H, W, 3] in [0, 1]
-    viewmats: Tensor  # [V, 4, 4] world-to-camera, OpenCV axes
-    Ks: Tensor  # [V, 3, 3]
-
-    def __len__(self) -> int:
-        return self.images.shape[0]
-
-    @property
-    def size(self) -> tuple[int, int]:  # (width, height)
-        return self.images.shape[2], self.images.shape[1]
 
 
 @dataclass(frozen=True)
@@ -52,6 +38,21 @@ class FitSettings:
     background: tuple[float, float, float] = (1.0, 1.0, 1.0)
     backend: str = "auto"
     seed: int = 0
+
+
+def with_iterations(s: FitSettings, iterations: int) -> FitSettings:
+    """s run for iterations steps: densification starts and stops at the same fractions of the run, every as many
+    steps as before (gsplat's refine_every)."""
+    ratio = iterations / s.iterations
+    d = s.densify
+    densify = dataclasses.replace(d, start=int(d.start * ratio), stop=int(d.stop * ratio))
+    return dataclasses.replace(s, iterations=iterations, densify=densify)
+
+
+def calmer(s: FitSettings) -> FitSettings:
+    """s for the one retry after a divergence: a third of every learning rate, no densification."""
+    calm = dataclasses.replace(s.densify, start=s.iterations + 1)
+    return dataclasses.replace(s, lr_scale=s.lr_scale / 3, densify=calm)
 
 
 def _optimizer(model: Gaussians, s: FitSettings, scene_scale: float) -> torch.optim.Adam:

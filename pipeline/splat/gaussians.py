@@ -9,8 +9,8 @@ import torch
 import trimesh
 from torch import Tensor
 
+from pipeline.splat.constants import SH_C0
 from pipeline.splat.ply import Splats
-from pipeline.splat.sh import C0
 
 NAMES = ("means", "quats", "log_scales", "opacity_logits", "sh0", "shN")
 
@@ -36,7 +36,7 @@ class Gaussians(torch.nn.Module):
     def set_colors(self, rgb: np.ndarray, where: np.ndarray) -> None:
         """Give the Gaussians in where [N] (bool) the view-independent colour rgb [where.sum(), 3] in [0, 1]."""
         sh0 = self.sh0.data.clone()
-        sh0[torch.as_tensor(where), 0] = torch.as_tensor((rgb - 0.5) / C0, dtype=torch.float32)
+        sh0[torch.as_tensor(where), 0] = torch.as_tensor((rgb - 0.5) / SH_C0, dtype=torch.float32)
         self.sh0.data = sh0
 
     def to_splats(self) -> Splats:
@@ -61,7 +61,7 @@ def surface_init(mesh: trimesh.Trimesh, count: int, sh_degree: int, opacity: flo
     spacing = math.sqrt(mesh.area / count)
     normals = mesh.face_normals[faces]
     k = (sh_degree + 1) ** 2
-    sh0 = torch.as_tensor((rgb - 0.5) / C0, dtype=torch.float32)[:, None]
+    sh0 = torch.as_tensor((rgb - 0.5) / SH_C0, dtype=torch.float32)[:, None]
     log_scales = np.log(np.array([spacing, spacing, 0.2 * spacing]))
     return Gaussians(means=torch.as_tensor(points, dtype=torch.float32),
                      quats=torch.as_tensor(quats_facing(normals), dtype=torch.float32),
@@ -105,7 +105,7 @@ def observed_colors(points: np.ndarray, images: np.ndarray, depths: np.ndarray, 
     """
     height, width = depths.shape[1:]
     total, seen = np.zeros((len(points), 3)), np.zeros(len(points))
-    for image, depth, view, K in zip(images, depths, viewmats, Ks):
+    for image, depth, view, K in zip(images, depths, viewmats, Ks, strict=True):
         cam = points @ view[:3, :3].T + view[:3, 3]
         z = np.maximum(cam[:, 2], 1e-9)
         u, v = K[0, 0] * cam[:, 0] / z + K[0, 2], K[1, 1] * cam[:, 1] / z + K[1, 2]

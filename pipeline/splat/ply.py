@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import atomic
+from pipeline.core import atomic
 from pipeline.splat import compressed
 
 OPACITY_LOGIT_LIMIT = 20.0  # sigmoid(20) = 1 - 2e-9: fully opaque for every practical purpose

@@ -1,5 +1,8 @@
 """The pure-torch tiled 3DGS compositor: the test oracle for the fast backends, memory bounded per tile.
 
+composite is the twin of cpu.composite (the C++ kernel, same arguments) and the tiled form of brute.composite;
+screen_radii mirrors gsplat's radius computation in its projection (gsplat/cuda/_torch_impl.py).
+
 Each Gaussian is binned into the 16 x 16 pixel tiles its screen rectangle touches, as gsplat 1.5.3
 does: half-widths ceil(k sqrt(cov_xx)) and ceil(k sqrt(cov_yy)) with k = min(3.33, sqrt(2 ln(255 o))),
 so alpha is under 1/255 outside the rectangle unless k is capped; Gaussians with o < 1/255 or whose
@@ -15,10 +18,8 @@ import math
 import torch
 from torch import Tensor
 
-from pipeline.splat.brute import ALPHA_MIN, rasterize
-
-TILE = 16
-EXTEND = 3.33
+from pipeline.splat import brute
+from pipeline.splat.constants import ALPHA_MIN, EXTEND, TILE
 
 
 def screen_radii(means2d: Tensor, conics: Tensor, opacities: Tensor, valid: Tensor, width: int,
@@ -75,7 +76,7 @@ def _tile(means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, de
           height: int) -> tuple[Tensor, Tensor]:
     """One tile's features [h, w, D] and alpha [h, w, 1] by dense compositing."""
     valid = torch.ones_like(depths, dtype=torch.bool)[None]
-    feats, alpha, _ = rasterize(means2d[None], conics[None], colors[None], opacities, depths[None], valid, width,
+    feats, alpha, _ = brute.composite(means2d[None], conics[None], colors[None], opacities, depths[None], valid, width,
                                 height)
     return feats[0], alpha[0]
 

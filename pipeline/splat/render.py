@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from pipeline.splat import cpu, reference
-from pipeline.splat.brute import project, rasterize
+from pipeline.splat import brute, cpu, reference
+from pipeline.splat.constants import EPS2D, NEAR_PLANE
 from pipeline.splat.sh import sh_colors, sh_degree
 
 BACKENDS = ("auto", "gsplat", "cpu", "reference", "brute")
@@ -75,12 +75,12 @@ def render(means: Tensor, quats: Tensor, log_scales: Tensor, opacity_logits: Ten
                                                height)
     else:
         opac = torch.sigmoid(opacity_logits)
-        projection = cpu.project if name == "cpu" else project
+        projection = cpu.project if name == "cpu" else brute.project
         means2d, conics, depths, valid = projection(means, quats, log_scales, viewmats, Ks, width, height)
         colors = torch.cat([sh_colors(sh, means, viewmats), depths[..., None]], -1)
         radii = reference.screen_radii(means2d, conics, opac, valid, width, height)
         if name == "brute":
-            feats, alpha, _ = rasterize(means2d, conics, colors, opac, depths, valid, width, height)
+            feats, alpha, _ = brute.composite(means2d, conics, colors, opac, depths, valid, width, height)
         else:
             composite = cpu.composite if name == "cpu" else reference.composite
             feats, alpha = composite(means2d, conics, colors, opac, depths, radii, width, height)
@@ -96,6 +96,6 @@ def _gsplat(means: Tensor, quats: Tensor, log_scales: Tensor, opacity_logits: Te
 
     out, alpha, meta = rasterization(means, quats, torch.exp(log_scales), torch.sigmoid(opacity_logits), sh, viewmats,
                                   Ks, width, height, sh_degree=sh_degree(sh), render_mode="RGB+D", packed=False,
-                                  near_plane=0.01, eps2d=0.3, rasterize_mode="classic")
+                                  near_plane=NEAR_PLANE, eps2d=EPS2D, rasterize_mode="classic")
     radii = meta["radii"] if meta["radii"].dim() == 3 else meta["radii"][..., None].expand(-1, -1, 2)
     return out, alpha, meta["means2d"], radii

@@ -5,7 +5,8 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-C0 = 0.28209479177387814
+from pipeline.splat.constants import SH_C0
+
 C1 = 0.4886025119029199
 C2 = (1.0925484305920792, -1.0925484305920792, 0.31539156525252005, -1.0925484305920792, 0.5462742152960396)
 C3 = (-0.5900435899266435, 2.890611442640554, -0.4570457994644658, 0.3731763325901154, -0.4570457994644658,
@@ -15,7 +16,7 @@ C3 = (-0.5900435899266435, 2.890611442640554, -0.4570457994644658, 0.37317633259
 def sh_basis(dirs: Tensor, degree: int) -> Tensor:  # [..., 3] unit -> [..., (degree + 1)^2]
     """The real SH basis of the 3DGS codebase (INRIA's eval_sh ordering and signs)."""
     x, y, z = dirs.unbind(-1)
-    out = [torch.full_like(x, C0)]
+    out = [torch.full_like(x, SH_C0)]
     if degree > 0:
         out += [-C1 * y, C1 * z, -C1 * x]
     if degree > 1:
@@ -45,7 +46,7 @@ def sh_colors(sh: Tensor, means: Tensor, viewmats: Tensor) -> Tensor:
     """
     degree = sh_degree(sh)
     if degree == 0:
-        return torch.clamp_min(C0 * sh[:, 0] + 0.5, 0.0).expand(viewmats.shape[0], -1, -1)
+        return torch.clamp_min(SH_C0 * sh[:, 0] + 0.5, 0.0).expand(viewmats.shape[0], -1, -1)
     rot, trans = viewmats[:, :3, :3], viewmats[:, :3, 3]
     centres = -torch.einsum("cji,cj->ci", rot, trans)  # [C, 3]
     dirs = torch.nn.functional.normalize(means[None] - centres[:, None], dim=-1)

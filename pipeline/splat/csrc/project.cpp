@@ -18,6 +18,8 @@
 
 namespace {
 
+constexpr double FOV_CLAMP = 0.3;  // pipeline/splat/constants.py: the Jacobian's clamp beyond the image edges
+
 template <typename T>
 struct Camera {
   T R[3][3], t[3], fx, fy, cx, cy, lo_x, hi_x, lo_y, hi_y;
@@ -32,8 +34,8 @@ Camera<T> camera(const T* view, const T* K, int64_t width, int64_t height) {  //
   }
   c.fx = K[0], c.cx = K[2], c.fy = K[4], c.cy = K[5];
   const T tan_x = T(0.5) * T(width) / c.fx, tan_y = T(0.5) * T(height) / c.fy;
-  c.lo_x = -(c.cx / c.fx + T(0.3) * tan_x), c.hi_x = (T(width) - c.cx) / c.fx + T(0.3) * tan_x;
-  c.lo_y = -(c.cy / c.fy + T(0.3) * tan_y), c.hi_y = (T(height) - c.cy) / c.fy + T(0.3) * tan_y;
+  c.lo_x = -(c.cx / c.fx + T(FOV_CLAMP) * tan_x), c.hi_x = (T(width) - c.cx) / c.fx + T(FOV_CLAMP) * tan_x;
+  c.lo_y = -(c.cy / c.fy + T(FOV_CLAMP) * tan_y), c.hi_y = (T(height) - c.cy) / c.fy + T(FOV_CLAMP) * tan_y;
   return c;
 }
 

@@ -23,6 +23,7 @@
 
 namespace {
 
+// The same values as pipeline/splat/constants.py (a test compares them).
 constexpr int64_t TILE = 16;
 constexpr double ALPHA_MIN = 1.0 / 255.0;
 constexpr double ALPHA_MAX = 0.999;

@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 import trimesh
 
-from pipeline.grasp.dataset import load_grasp_object
+from pipeline.core.meshes import MeshError
 from pipeline.grasp.optimize import GraspModel
 from pipeline.grasp.surface import ObjectSurface
 from pipeline.grasp.synthesize import SynthSettings, final_tries, synthesize_grasps
-from pipeline.ingest.meshes import MeshError
+from pipeline.grasp.target import load_grasp_object
 from pipeline.objects.catalog import generate_object
 
 
@@ -63,8 +63,8 @@ def test_a_validator_filters_grasps(model):
 
 
 def test_an_object_too_large_is_rejected_with_a_reason(tmp_path, model):
-    from pipeline.grasp.dataset import synthesize_dataset
-    from pipeline.ingest.dataset import Rejects
+    from pipeline.core.rejects import Rejects
+    from pipeline.steps.synthesize import synthesize_dataset
 
     folder = tmp_path / "object_dataset" / "large" / "crate"
     folder.mkdir(parents=True)

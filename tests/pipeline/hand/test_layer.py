@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 import torch
 
+from pipeline.core.rotations import axis_angle_to_matrix
 from pipeline.hand import HandLayer
 from pipeline.hand.layer import OPENPOSE_ORDER
-from pipeline.hand.rotations import axis_angle_to_matrix
 
 
 @pytest.fixture(scope="module")

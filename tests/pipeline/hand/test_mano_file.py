@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import torch
 
+from pipeline.core.safe_pickle import UnsafePickleError
 from pipeline.hand import HandLayer, load_hand
 from pipeline.hand.asset import HandAssetError
-from pipeline.safe_pickle import UnsafePickleError
 from tests.pipeline.hand.mano_like_pickle import mano_like_dict, write_mano_like_pickle
 
 

@@ -36,7 +36,7 @@ def test_skeleton_weights_and_regressor(open_hand):
 def test_fingertips_sit_at_mano_tip_indices(open_hand):
     assert tuple(open_hand.tip_vertices) == TIP_VERTICES
     v, w = open_hand.v_template, open_hand.weights
-    for tip, distal in zip(TIP_VERTICES, (15, 3, 6, 12, 9)):  # thumb, index, middle, ring, pinky
+    for tip, distal in zip(TIP_VERTICES, (15, 3, 6, 12, 9), strict=True):  # thumb, index, middle, ring, pinky
         digit = np.flatnonzero(w[:, distal] > 0.5)
         reach = np.linalg.norm(v[digit] - open_hand.rest_joints()[distal], axis=1)
         assert tip == digit[reach.argmax()]

@@ -1,10 +1,10 @@
 import numpy as np
 import torch
 
+from pipeline.core.rotations import quat_to_rotmat
 from pipeline.hand import HandLayer
 from pipeline.handsplat.binding import face_frames, local_coordinates, pose_gaussians
 from pipeline.handsplat.model import bind_to_faces, faces_of, from_splats, rest_vertices, to_splats
-from pipeline.splat.brute import quat_to_rotmat
 from pipeline.splat.ply import PlyError, read_ply, write_ply
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 import torch
 
-from pipeline.camera import look_at
+from pipeline.core.camera import look_at
 from pipeline.hand import HandLayer
 from pipeline.handsplat.model import bind_to_faces, faces_of
 from pipeline.handsplat.scene import render_scene

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.core.atomic import png_bytes
 from pipeline.objects.catalog import generate_object
-from pipeline.atomic import png_bytes
 from pipeline.objects.export import write_textured_obj
 from pipeline.objects.surfaces import UVMesh
 

@@ -9,7 +9,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from pipeline.hand import HandLayer, load_hand
-from pipeline.ingest.dataset import ingest
+from pipeline.steps.ingest import ingest
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +30,7 @@ def test_graspxl_fingertips_touch_the_object_with_mano(graspxl_example, mano):
 
     tips = layer(t("hand_rot"), t("hand_pose"), None, t("hand_trans")).joints21[:, 16:].numpy()
     closest = []
-    for tip, object_id in zip(tips, grasps.object_id):
+    for tip, object_id in zip(tips, grasps.object_id, strict=True):
         mesh = trimesh.load(graspxl_example / objects.loc[object_id, "mesh_path"], force="mesh")
         points, _ = trimesh.sample.sample_surface(mesh, 20000, seed=0)
         closest.append(cKDTree(points).query(tip)[0].min())

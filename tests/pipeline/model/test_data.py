@@ -1,8 +1,9 @@
 import torch
 
+from pipeline.core.rotations import axis_angle_to_matrix
 from pipeline.hand import HandLayer
-from pipeline.hand.rotations import axis_angle_to_matrix
-from pipeline.model.data import project, to_camera, to_object
+from pipeline.hand.frames import to_camera, to_object
+from pipeline.model.data import project
 
 
 def test_camera_frame_hand_is_the_object_frame_hand_seen_by_the_camera(open_hand):

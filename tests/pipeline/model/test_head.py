@@ -2,7 +2,7 @@ import math
 
 import torch
 
-from pipeline.hand.rotations import axis_angle_to_matrix, matrix_to_rotation_6d, rotation_6d_to_matrix
+from pipeline.core.rotations import axis_angle_to_matrix, matrix_to_rotation_6d, rotation_6d_to_matrix
 from pipeline.model.backbone import SmallBackbone, build_backbone
 from pipeline.model.head import GraspHead, positional_encoding_2d, soft_argmax
 from pipeline.model.losses import WEIGHTS, ManoTerms, alpha_schedule, mano_losses

@@ -2,9 +2,14 @@ import math
 
 import torch
 
-from pipeline.hand.rotations import axis_angle_to_matrix
-from pipeline.model.metrics import (mean_joint_error_cm, nearest_neighbours, project_to_rotation, rotation_error_deg,
-                                    translation_error_cm)
+from pipeline.core.rotations import axis_angle_to_matrix
+from pipeline.model.metrics import (
+    mean_joint_error_cm,
+    nearest_neighbours,
+    project_to_rotation,
+    rotation_error_deg,
+    translation_error_cm,
+)
 
 
 def test_rotation_error_of_known_rotations():

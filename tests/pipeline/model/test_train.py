@@ -2,8 +2,8 @@ import dataclasses
 
 import torch
 
+from pipeline.core.rotations import axis_angle_to_matrix
 from pipeline.hand import HandLayer
-from pipeline.hand.rotations import axis_angle_to_matrix
 from pipeline.model.data import Examples
 from pipeline.model.experiment import build_model
 from pipeline.model.head import HeadConfig

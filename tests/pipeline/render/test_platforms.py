@@ -12,7 +12,7 @@ from tests.conftest import ROOT
 SCENE = """
 import sys, numpy as np, trimesh
 from pipeline.render.renderer import Renderer, object_mesh, OBJECT
-from pipeline.camera import look_at
+from pipeline.core.camera import look_at
 r = Renderer(96, 96, 40.0)
 r.set_mesh(OBJECT, object_mesh(trimesh.creation.icosphere(subdivisions=3, radius=0.05), np.array([0.5, 0.3, 0.2])))
 f = r.render(look_at(np.array([0.3, 0.05, 0.1]), np.zeros(3)))

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from pipeline.camera import look_at, project
+from pipeline.core.camera import look_at, project
 from pipeline.render.cameras import fibonacci_directions, intrinsics
 from pipeline.render.renderer import HAND, OBJECT, Renderer, object_mesh
 

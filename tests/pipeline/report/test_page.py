@@ -44,7 +44,7 @@ def test_results_rows_put_each_variant_and_baseline_beside_the_ground_truth():
 
 
 def test_the_gallery_caps_its_objects_keeping_test_and_zero_shot_ones_first():
-    from pipeline.report.build import gallery_objects
+    from pipeline.steps.report import gallery_objects
 
     objects = [{"object_id": f"o{k}", "split": s} for k, s in enumerate(["train", "test", "train", "zeroshot"])]
     assert [o["object_id"] for o in gallery_objects(objects, 3)] == ["o0", "o1", "o3"]

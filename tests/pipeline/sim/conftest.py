@@ -10,14 +10,15 @@ import pytest
 @pytest.fixture(scope="module")
 def box_grasps(tmp_path_factory, open_hand):
     """(root, IngestResult, parts, MeshDepth) of a generated box with four synthesised grasps."""
-    from pipeline.grasp.dataset import synthesize_dataset
+    from pipeline.core import meshes
+    from pipeline.core.rejects import Rejects
     from pipeline.grasp.optimize import GraspModel
     from pipeline.grasp.synthesize import SynthSettings
-    from pipeline.ingest import meshes
-    from pipeline.ingest.dataset import Rejects, ingest
     from pipeline.objects.catalog import write_catalog
     from pipeline.sim.collision import DecompositionSettings, decompose
-    from pipeline.sim.dataset import MeshDepth
+    from pipeline.sim.runner import MeshDepth
+    from pipeline.steps.ingest import ingest
+    from pipeline.steps.synthesize import synthesize_dataset
 
     root = tmp_path_factory.mktemp("box")
     write_catalog(root, 1, seed=0, texture_size=16)

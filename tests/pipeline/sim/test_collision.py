@@ -1,8 +1,7 @@
 import numpy as np
 import trimesh
 
-from pipeline.sim.collision import (DecompositionSettings, decompose, decompose_objects, read_parts, volume_ratio,
-                                    write_parts)
+from pipeline.sim.collision import DecompositionSettings, decompose, read_parts, volume_ratio, write_parts
 
 
 def test_a_convex_object_is_its_hull_and_a_torus_is_split():
@@ -25,16 +24,13 @@ def test_a_failed_decomposition_falls_back_to_the_hull(monkeypatch):
     assert out.method == "hull_fallback" and "no manifold" in out.note and len(out.parts) == 1
 
 
-def test_parts_round_trip_and_a_broken_mesh_is_rejected(tmp_path):
+def test_parts_round_trip(tmp_path):
     parts = decompose(trimesh.creation.torus(0.05, 0.015), DecompositionSettings()).parts
     back = read_parts(write_parts(tmp_path / "t", parts))
     assert len(back) == len(parts)
-    for (v0, f0), (v1, f1) in zip(parts, back):
+    for (v0, f0), (v1, f1) in zip(parts, back, strict=True):
         np.testing.assert_allclose(v1, v0, atol=1e-6)
-    (tmp_path / "broken.obj").write_text("v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
-    row = {"object_id": "broken", "mesh_path": "broken.obj", "scale_to_m": 1.0, "center_offset": [0.0, 0.0, 0.0]}
-    rows, rejects = decompose_objects([row], DecompositionSettings(), tmp_path / "out", tmp_path)
-    assert rows == [] and rejects[0][1] == "broken" and "cannot load" in rejects[0][3]
+        np.testing.assert_array_equal(f1, f0)
 
 
 def test_a_cached_decomposition_is_reused_for_the_same_mesh_and_settings_only(tmp_path):

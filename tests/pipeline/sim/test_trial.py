@@ -5,9 +5,9 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from pipeline.core import meshes
 from pipeline.sim.capsule_hand import palm_normal
-from pipeline.ingest import meshes
-from pipeline.sim.dataset import TrialRunner, ground_truth, scene_xml
+from pipeline.sim.runner import TrialRunner, ground_truth, scene_xml
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 

@@ -1,16 +1,17 @@
 from pathlib import Path
 
-from pipeline.grasp.dataset import synthesize_dataset
+from pipeline.core import meshes
+from pipeline.core.rejects import Rejects
 from pipeline.grasp.optimize import GraspModel
 from pipeline.grasp.synthesize import SynthSettings
-from pipeline.ingest import meshes
-from pipeline.ingest.dataset import Rejects, ingest
 from pipeline.objects.catalog import write_catalog
 from pipeline.sim.collision import DecompositionSettings, decompose
-from pipeline.sim.dataset import MeshDepth, TrialRunner, ground_truth
+from pipeline.sim.runner import MeshDepth, TrialRunner, ground_truth
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 from pipeline.sim.validation import TrialCheck
+from pipeline.steps.ingest import ingest
+from pipeline.steps.synthesize import synthesize_dataset
 
 
 def test_synthesis_with_the_trial_keeps_only_grasps_that_hold(tmp_path, open_hand):

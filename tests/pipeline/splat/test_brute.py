@@ -1,7 +1,7 @@
 import numpy as np
 import torch
 
-from pipeline.splat.brute import project, rasterize
+from pipeline.splat.brute import composite, project
 
 
 def _camera(width=16, height=12, f=20.0):
@@ -22,7 +22,7 @@ def _scene(n=5, seed=0):
 def _render(means, quats, log_scales, opac, colors, width=16, height=12):
     view, K = _camera(width, height)
     m2, con, depth, valid = project(means, quats, log_scales, view, K, width, height)
-    return rasterize(m2, con, colors, opac, depth, valid, width, height)
+    return composite(m2, con, colors, opac, depth, valid, width, height)
 
 
 def test_a_single_gaussian_peaks_at_its_projection():
@@ -42,7 +42,7 @@ def test_behind_camera_zero_opacity_and_empty_scenes_show_background():
     for m, o in ((means * torch.tensor([1, 1, -1.0], dtype=torch.float64), opac), (means, opac * 0),
                  (means[:0], opac[:0])):
         m2, con, depth, valid = project(m, quats[: len(m)], scales[: len(m)], view, K, 16, 12)
-        rgb, alpha, _ = rasterize(m2, con, colors[: len(m)], o, depth, valid, 16, 12, bg)
+        rgb, alpha, _ = composite(m2, con, colors[: len(m)], o, depth, valid, 16, 12, bg)
         assert torch.allclose(rgb, bg.expand_as(rgb)) and torch.all(alpha == 0)
 
 

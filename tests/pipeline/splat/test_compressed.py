@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from pipeline.splat.compressed import CHUNK, SH_C0
+from pipeline.splat.compressed import CHUNK
+from pipeline.splat.constants import SH_C0
 from pipeline.splat.ply import OPACITY_LOGIT_LIMIT, PlyError, read_ply
 
 CHUNK_PROPS = ([f"{m}_{a}" for m in ("min", "max") for a in "xyz"]
@@ -60,7 +61,7 @@ def _compress(means, quats, log_scales, colours, alpha):
     q = quats / np.linalg.norm(quats, axis=1, keepdims=True)
     which = np.abs(q).argmax(1)
     q = q * np.sign(q[np.arange(n), which])[:, None]
-    rest = np.stack([np.delete(row, w) for row, w in zip(q, which)])
+    rest = np.stack([np.delete(row, w) for row, w in zip(q, which, strict=True)])
     codes = np.round((rest / np.sqrt(2) + 0.5) * 1023).astype(np.uint64)
     rotation = (which.astype(np.uint64) << 30) | (codes[:, 0] << 20) | (codes[:, 1] << 10) | codes[:, 2]
     c = np.clip((colours - ranges[2][0][index]) / (ranges[2][1] - ranges[2][0])[index], 0, 1)

@@ -43,7 +43,7 @@ def test_kernel_matches_reference_and_brute_force(case):
         out, grads = _outputs(params, views, Ks, width, height, oracle)
         for a, b in ((kernel.rgb, out.rgb), (kernel.alpha, out.alpha), (kernel.depth, out.depth)):
             torch.testing.assert_close(a, b, atol=1e-10, rtol=0)
-        for a, b in zip(kernel_grads, grads):
+        for a, b in zip(kernel_grads, grads, strict=True):
             if b is not None and b.numel() and b.abs().sum() > 0:
                 assert (a - b).norm() / b.norm() < 1e-8
 
@@ -56,7 +56,7 @@ def test_float32_kernel_matches_the_float64_oracle(case):
     kernel, kernel_grads = _outputs([t.float() for t in params], views.float(), Ks.float(), width, height, "cpu")
     torch.testing.assert_close(kernel.rgb.double(), oracle.rgb, atol=1e-5, rtol=0)
     torch.testing.assert_close(kernel.alpha.double(), oracle.alpha, atol=1e-5, rtol=0)
-    for a, b in zip(kernel_grads, oracle_grads):
+    for a, b in zip(kernel_grads, oracle_grads, strict=True):
         if b.abs().sum() > 0:
             assert (a.double() - b).norm() / b.norm() < 1e-4
 
@@ -71,13 +71,13 @@ def test_fused_projection_matches_the_torch_projection(case):
     for project in (cpu.project, brute.project):
         inputs = [t.clone().requires_grad_() for t in params[:3]]
         out = project(*inputs, views, Ks, width, height)
-        loss = sum((w * o).sum() for w, o in zip(weights, out[:3]))
+        loss = sum((w * o).sum() for w, o in zip(weights, out[:3], strict=True))
         results.append((out, torch.autograd.grad(loss, inputs) if loss.requires_grad else ()))
     (fused, fused_grads), (oracle, oracle_grads) = results
     assert torch.equal(fused[3], oracle[3])
-    for a, b in zip(fused[:3], oracle[:3]):
+    for a, b in zip(fused[:3], oracle[:3], strict=True):
         torch.testing.assert_close(a, b, atol=0, rtol=1e-12)
-    for a, b in zip(fused_grads, oracle_grads):
+    for a, b in zip(fused_grads, oracle_grads, strict=True):
         assert (a - b).norm() <= 1e-12 * b.norm()
 
 

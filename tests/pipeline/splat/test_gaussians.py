@@ -2,7 +2,7 @@ import numpy as np
 import torch
 import trimesh
 
-from pipeline.splat.brute import quat_to_rotmat
+from pipeline.core.rotations import quat_to_rotmat
 from pipeline.splat.gaussians import Gaussians, observed_colors, quats_facing, surface_init
 from pipeline.splat.ply import read_ply, write_ply
 

@@ -1,21 +1,19 @@
-import dataclasses
-
 import numpy as np
 import pytest
 
-from pipeline import tables
-from pipeline.ingest.dataset import ingest
+from pipeline.core import tables
+from pipeline.core.meshes import load_object_mesh
 from pipeline.objects.catalog import write_catalog
-from pipeline.ingest.meshes import load_object_mesh
-from pipeline.render.dataset import RenderSettings, render_object_views
 from pipeline.render.renderer import OBJECT, Renderer, object_mesh
+from pipeline.render.views import RenderSettings, render_object_views
 from pipeline.splat import objects as fit_mod
 from pipeline.splat.fit import FitDiverged
-from pipeline.splat.objects import ObjectFitSettings, fit_objects
+from pipeline.splat.objects import ObjectFitSettings
 from pipeline.splat.ply import read_ply, write_ply
+from pipeline.steps.fit_objects import fit_objects
+from pipeline.steps.ingest import ingest
 
-SETTINGS = ObjectFitSettings(count=800, sh_degree=1)
-SETTINGS = dataclasses.replace(SETTINGS, fit=dataclasses.replace(SETTINGS.fit, iterations=40))
+SETTINGS = ObjectFitSettings(gaussians=800, sh_degree=1, iterations=40)
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ def test_tiles_match_the_dense_oracle(width, height, n):
     views, Ks = cameras(width, height)
     opac, colors = torch.sigmoid(logits), sh[:, 0].expand(2, -1, -1)
     m2, con, depth, valid = brute.project(means, quats, scales, views, Ks, width, height)
-    dense = brute.rasterize(m2, con, colors, opac, depth, valid, width, height)
+    dense = brute.composite(m2, con, colors, opac, depth, valid, width, height)
     radii = reference.screen_radii(m2, con, opac, valid, width, height)
     tiled = reference.composite(m2, con, colors, opac, depth, radii, width, height)
     torch.testing.assert_close(dense[0], tiled[0], atol=1e-3, rtol=0)  # only beyond the 3.33-sigma cap

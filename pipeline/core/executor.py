@@ -1,0 +1,112 @@
+"""The seam through which per-object work fans out: in-process, local worker processes, or Ray.
+
+Local workers start with `spawn` (no inherited GL or torch state) and one llvmpipe/BLAS thread each, so
+two workers on two cores roughly double throughput. With the Ray backend every item is one Ray task: on a
+local Ray instance (no address given) or on the cluster at `compute.ray_address` / $RAY_ADDRESS. Tasks return
+their results to the driver and write their files by path, so on a cluster the project folder must be on
+storage every node mounts at the same path. Where the work uses a GPU, each task asks for
+`compute.gpus_per_task`.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import uuid
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+from typing import Any, Literal
+
+from tqdm import tqdm
+
+_SINGLE_THREAD = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@dataclass(frozen=True)
+class Compute:
+    """Where map_ordered runs work: params.yaml's `compute` block, which no stage depends on in DVC."""
+
+    backend: Literal["local", "ray"] = "local"  # local (worker processes, each stage's `workers`) | ray
+    ray_address: str = ""  # a Ray cluster; empty: $RAY_ADDRESS, else a local Ray instance
+    gpus_per_task: float = 0.0  # GPUs per Ray task of work that uses one
+
+    def uses_ray(self) -> bool:
+        return self.backend == "ray" or bool(self.ray_address or os.environ.get("RAY_ADDRESS"))
+
+
+_COMPUTE = [Compute()]
+
+
+def configure(compute: Compute) -> None:
+    """Set the backend every later map_ordered call in this process uses."""
+    if compute.backend not in ("local", "ray"):
+        raise ValueError(f"compute.backend is local or ray, not {compute.backend!r}")
+    _COMPUTE[0] = compute
+
+
+def _start_worker(initializer: Callable | None, initargs: tuple) -> None:
+    os.environ.update(_SINGLE_THREAD)
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def map_ordered(fn: Callable[[Any], Any], items: Iterable[Any], workers: int = 1,
+                initializer: Callable | None = None, initargs: tuple = (), desc: str | None = None,
+                gpu: bool = False) -> list[Any]:
+    """fn applied to every item, results in the items' order; workers > 1 uses local processes, the Ray
+    backend one task per item (gpu: the work uses a GPU).
+
+    With desc, a progress bar named desc advances as results arrive.
+    """
+    items = list(items)
+    bar = tqdm(total=len(items), desc=desc, unit="item", disable=None if desc else True)
+    with bar:
+        if _COMPUTE[0].uses_ray() and items:
+            return _ray_map(fn, items, workers, initializer, initargs, bar, gpu)
+        if workers <= 1 or len(items) <= 1:
+            if initializer is not None:
+                initializer(*initargs)
+            return [_advance(bar, fn(item)) for item in items]
+        with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_start_worker,
+                                 initargs=(initializer, initargs)) as pool:
+            return [_advance(bar, result) for result in pool.map(fn, items)]
+
+
+def _advance(bar: tqdm, result: Any) -> Any:
+    bar.update(1)
+    return result
+
+
+_RAY_STARTED: set[str] = set()  # in a Ray worker: the map calls whose initializer has run there
+
+
+def _ray_task(token: str, setup: bytes, cwd: str, fn: Callable, item: bytes) -> bytes:
+    """One item in a Ray worker. Everything crosses as pickles, as with worker processes: Ray's own zero-copy
+    arrays are read-only."""
+    if token not in _RAY_STARTED:
+        os.chdir(cwd)  # paths are relative to the driver's project folder
+        _start_worker(*pickle.loads(setup))
+        _RAY_STARTED.add(token)
+    return pickle.dumps(fn(pickle.loads(item)))
+
+
+def _ray_map(fn: Callable, items: list, workers: int, initializer: Callable | None, initargs: tuple, bar: tqdm,
+             gpu: bool) -> list:
+    import ray
+
+    compute = _COMPUTE[0]
+    if not ray.is_initialized():
+        address = compute.ray_address or os.environ.get("RAY_ADDRESS") or None
+        local = {} if address else {"num_cpus": max(1, workers), "include_dashboard": False}
+        ray.init(address=address, log_to_driver=False, **local)
+    task = ray.remote(_ray_task).options(num_cpus=1, num_gpus=compute.gpus_per_task if gpu else 0)
+    setup = ray.put(pickle.dumps((initializer, initargs)))
+    token = uuid.uuid4().hex
+    refs = [task.remote(token, setup, os.getcwd(), fn, pickle.dumps(item)) for item in items]
+    pending = list(refs)
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        bar.update(len(done))
+    return [pickle.loads(ray.get(ref)) for ref in refs]

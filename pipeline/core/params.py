@@ -1,0 +1,73 @@
+"""Reading params.yaml's sections, with `key=value` overrides spelled as for `dvc exp run -S`, as plain values or
+as the typed sections of pipeline.core.config."""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pipeline.core.config import MAPPINGS, SECTIONS
+from pipeline.core.settings import coerce, typed
+
+ENV_FALLBACKS = {  # params that fall back to an environment variable when left empty
+    "ingest.graspxl_root": "GRASPLAT_GRASPXL_ROOT",
+    "ingest.ycb_root": "GRASPLAT_YCB_ROOT",
+    "hand.model": "GRASPLAT_MANO_MODEL",
+    "train.dinov2_checkpoint": "GRASPLAT_DINOV2",
+    "train.dvt_checkpoint": "GRASPLAT_DVT",
+}
+
+
+class ParamsError(ValueError):
+    """A bad override or a missing params section."""
+
+
+def _set_dotted(tree: dict, key: str, value: Any) -> None:
+    node = tree
+    parts = key.split(".")
+    for part in parts[:-1]:
+        if not isinstance(node.get(part), dict):
+            raise ParamsError(f"unknown parameter '{key}'")
+        node = node[part]
+    if parts[-1] not in node:
+        known = ", ".join(sorted(node))
+        raise ParamsError(f"unknown parameter '{key}' (known here: {known})")
+    node[parts[-1]] = value
+
+
+def apply_overrides(params: dict, overrides: list[str]) -> dict:
+    """A copy of params with each 'dotted.key=value' applied; values are parsed as YAML scalars."""
+    out = copy.deepcopy(params)
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise ParamsError(f"override '{item}' is not of the form key=value")
+        _set_dotted(out, key.strip(), yaml.safe_load(raw) if raw.strip() else "")
+    return out
+
+
+def load_sections(sections: tuple[str, ...], overrides: list[str], path: Path = Path("params.yaml")) -> dict:
+    """The named params sections after overrides, with empty env-backed paths filled from the environment."""
+    params = apply_overrides(yaml.safe_load(Path(path).read_text()) or {}, overrides)
+    out = {}
+    for section in sections:
+        if section not in params:
+            raise ParamsError(f"{path} has no '{section}' section")
+        out[section] = dict(params[section])
+    for dotted, env in ENV_FALLBACKS.items():
+        sec, key = dotted.split(".")
+        if sec in out and not out[sec].get(key):
+            out[sec][key] = os.environ.get(env, "")
+    return out
+
+
+def load_settings(sections: tuple[str, ...], overrides: list[str], path: Path = Path("params.yaml")) -> dict:
+    """The named sections after overrides (see load_sections), each as its typed dataclass of
+    pipeline.core.config (a mapping section as a dict of them); raises ValueError naming a bad key or value."""
+    raw = load_sections(sections, overrides, path)
+    return {name: coerce(values, dict[str, SECTIONS[name]], name) if name in MAPPINGS
+            else typed(SECTIONS[name], values, name) for name, values in raw.items()}

@@ -1,0 +1,40 @@
+"""The collision stage's work: every object split into convex collision parts for MuJoCo (CoACD, or the hull
+when nearly convex), fanned out over the executor, with the collision and rejects tables."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pyarrow as pa
+
+from pipeline.core import meshes, tables
+from pipeline.core.executor import map_ordered
+from pipeline.core.rejects import Rejects, display_path
+from pipeline.sim.collision import DecompositionSettings, decompose, volume_ratio, write_parts
+
+
+def _decompose_task(job: tuple) -> tuple[dict | None, tuple | None]:
+    obj, s, out, base, cache = job
+    try:
+        mesh = meshes.load_object_mesh(obj, base)
+    except (meshes.MeshError, ValueError, OSError) as exc:
+        return None, ("object", obj["object_id"], display_path(base / obj["mesh_path"], base), f"cannot load: {exc}")
+    d = decompose(mesh, s, cache, store=False)
+    paths = write_parts(out / obj["object_id"], d.parts)
+    return {"object_id": obj["object_id"], "method": d.method, "parts": len(d.parts),
+            "part_paths": [display_path(p, base) for p in paths], "volume_ratio": volume_ratio(d.parts, mesh),
+            "note": d.note}, None
+
+
+def decompose_objects(objects: pa.Table, s: DecompositionSettings, out: Path, base: Path, workers: int = 1,
+                      cache: Path | None = None) -> tuple[pa.Table, pa.Table]:
+    """The collision and rejects tables of every object (parts in out/<object_id>/; a mesh that cannot be loaded
+    is a reject); cache: where earlier decompositions are looked up (read only)."""
+    jobs = [(o, s, out, base, cache) for o in objects.to_pylist()]
+    results = map_ordered(_decompose_task, jobs, workers, desc="collision")
+    rejects = Rejects("collision")
+    for _, problem in results:
+        if problem:
+            rejects.add(*problem)
+    rows = [row for row, _ in results if row]
+    return tables.build_table(tables.COLLISION, tables.rows_to_columns(tables.COLLISION, rows)), rejects.table()

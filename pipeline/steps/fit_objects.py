@@ -1,0 +1,74 @@
+"""The fit_objects stage's work: every object's 3DGS fit from its object views, fanned out over the executor, with
+its PLY and side-by-side sheet written as it finishes, and the splats and rejects tables."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import pyarrow as pa
+import torch
+
+from pipeline.core import meshes, tables
+from pipeline.core.executor import map_ordered
+from pipeline.core.preview import write_side_by_side
+from pipeline.core.rejects import Rejects, display_path
+from pipeline.splat.fit import FitDiverged
+from pipeline.splat.objects import RUN_TIMES, ObjectFitSettings, fit_object
+from pipeline.splat.ply import write_ply
+
+log = logging.getLogger("grasplat.fit_objects")
+
+_WORKER: dict = {}
+
+
+def _init_worker(s: ObjectFitSettings, out: Path, base: Path, threads: int) -> None:
+    if threads:
+        torch.set_num_threads(threads)
+    _WORKER.update(settings=s, out=out, base=base)
+
+
+def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
+    obj, rows = item
+    s, out, base = _WORKER["settings"], _WORKER["out"], _WORKER["base"]
+    problems = Rejects("fit_objects")
+    object_id = obj["object_id"]
+    try:
+        model, fields, pairs = fit_object(obj, rows, s, base)
+    except (FitDiverged, ValueError, OSError, meshes.MeshError) as exc:
+        problems.add("object", object_id, obj["mesh_path"], f"cannot fit 3DGS: {exc}")
+        return None, problems.rows
+    ply = out / "objects" / f"{object_id}.ply"
+    write_ply(model.to_splats(), ply)
+    write_side_by_side(out / "side_by_side" / f"{object_id}.png", pairs, fields["psnr"])
+    log.info("fit %s: %d Gaussians, held-out PSNR %.2f dB, %.0f s CPU (%.0f s wall)", object_id, fields["gaussians"],
+             fields["psnr"], fields["cpu_seconds"], fields["seconds"])
+    kept = {k: v for k, v in fields.items() if k not in RUN_TIMES}
+    return {"object_id": object_id, "ply_path": display_path(ply, base), **kept}, problems.rows
+
+
+def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: Path, base: Path,
+                only: list[str] | None = None, workers: int = 1) -> tuple[pa.Table, pa.Table]:
+    """Fit every object (or those in only) that has object views; returns the splats and rejects tables."""
+    by_object: dict[str, list[dict]] = {}
+    for r in views.to_pylist():
+        if r["kind"] == "object":
+            by_object.setdefault(r["object_id"], []).append(r)
+    rejects = Rejects("fit_objects")
+    todo = []
+    for obj in objects.to_pylist():
+        if only is not None and obj["object_id"] not in only:
+            continue
+        if obj["object_id"] in by_object:
+            todo.append((obj, sorted(by_object[obj["object_id"]], key=lambda r: r["view_id"])))
+        else:
+            rejects.add("object", obj["object_id"], obj["mesh_path"], "no object views (rejected or not rendered)")
+    threads = 1 if workers > 1 else 0
+    results = map_ordered(_fit_task, todo, workers, _init_worker, (s, out, base, threads), desc="fit_objects",
+                          gpu=True)
+    rows = []
+    for row, problems in results:
+        rows += [row] if row is not None else []
+        for problem in problems:
+            rejects.add(*problem)
+    return tables.build_table(tables.SPLATS, tables.rows_to_columns(tables.SPLATS, rows)), rejects.table()

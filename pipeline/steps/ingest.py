@@ -1,0 +1,193 @@
+"""The ingest stage's work: GraspXL- and YCB-layout folders into the objects, sequences, grasps and rejects
+tables."""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+from tqdm import tqdm
+
+from pipeline.core import camera, meshes, tables
+from pipeline.core.ids import split_for
+from pipeline.core.rejects import Rejects, display_path
+from pipeline.hand.asset import HandAsset
+from pipeline.hand.frames import hand_in_object_frame
+from pipeline.ingest import grasps, graspxl, ycb
+
+log = logging.getLogger("grasplat.ingest")
+GRASP_RULE = "first frame at which the object's height exceeds its height at frame 0 by lift_threshold_m"
+
+
+@dataclass(frozen=True)
+class IngestResult:
+    objects: pa.Table
+    sequences: pa.Table
+    grasps: pa.Table
+    rejects: pa.Table
+
+
+def _check_synthesis_hand(root: Path | None, hand: HandAsset) -> None:
+    """Warn when sequences grasplat synthesised with one hand model are read with another."""
+    marker = Path(root) / graspxl.EMBEDDED_MARKER if root else None
+    if marker is None or not marker.is_file():
+        return
+    made_with = json.loads(marker.read_text()).get("hand_model_sha256")
+    if made_with and made_with != hand.checksum():
+        log.warning("sequences in %s were synthesised with another hand model than %s: their poses and "
+                    "translations only fit the hand they were made with", root, hand.name)
+
+
+def _object_row(object_id: str, info: meshes.MeshInfo, source: str, size_class: str, split: str,
+                scale: float, offset: np.ndarray, base: Path, path: Path) -> dict:
+    verts = info.vertices * scale - offset
+    return {"object_id": object_id, "source": source, "size_class": size_class, "split": split,
+            "mesh_path": display_path(path, base),
+            "texture_path": display_path(info.texture_path, base) if info.texture_path else None,
+            "scale_to_m": scale, "center_offset": offset, "extents": np.ptp(verts, axis=0),
+            "num_vertices": len(info.vertices), "num_faces": len(info.faces), "watertight": info.watertight,
+            "textured": info.textured, "base_color": info.base_color, "mesh_sha256": info.sha256}
+
+
+def read_graspxl_objects(root: Path, test_fraction: float, base: Path, rejects: Rejects) -> list[dict]:
+    """Object rows of a GraspXL-layout root (meshes already in metres and centred)."""
+    entries, problems = graspxl.find_objects(root)
+    for item, path, reason in problems:
+        rejects.add("object", item, display_path(path, base), reason)
+    source = "embedded" if (Path(root) / graspxl.EMBEDDED_MARKER).is_file() else "graspxl"
+    rows = []
+    for e in tqdm(entries, desc="objects", unit="obj", disable=None):
+        try:
+            info = meshes.load_mesh(e.mesh_path, e.object_id)
+        except meshes.MeshError as exc:
+            rejects.add("object", e.object_id, display_path(e.mesh_path, base), str(exc))
+            continue
+        rows.append(_object_row(e.object_id, info, source, e.size_class, split_for(e.object_id, test_fraction),
+                                1.0, np.zeros(3), base, e.mesh_path))
+    return rows
+
+
+def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects) -> list[dict]:
+    """Object rows of a YCB-layout root: units detected per collection or given, recentred on the bounding box."""
+    entries, problems = ycb.find_ycb(root)
+    for item, path, reason in problems:
+        rejects.add("object", item, display_path(path, base), reason)
+    loaded = []
+    for object_id, path in tqdm(entries, desc="ycb", unit="obj", disable=None):
+        try:
+            loaded.append((object_id, path, meshes.load_mesh(path, object_id)))
+        except meshes.MeshError as exc:
+            rejects.add("object", object_id, display_path(path, base), str(exc))
+    scale = meshes.detect_scale([float(np.ptp(i.vertices, axis=0).max()) for _, _, i in loaded], units)
+    log.info("YCB units: %g m per file unit (%s)", scale, "given" if units != "auto" else "detected")
+    rows = []
+    for object_id, path, info in loaded:
+        center = (info.vertices.max(axis=0) + info.vertices.min(axis=0)) / 2 * scale
+        rows.append(_object_row(object_id, info, "ycb", "", "zeroshot", scale, center, base, path))
+    return rows
+
+
+@dataclass
+class _SequenceColumns:
+    """Accumulates per-frame columns of the sequences table and per-sequence grasp rows."""
+
+    frames: dict = field(default_factory=lambda: {name: [] for name in tables.SEQUENCES.names})
+    grasp_rows: list = field(default_factory=list)
+
+    def add_frames(self, entry: graspxl.SequenceEntry, seq: graspxl.Sequence) -> str:
+        n = len(seq.hand_rot)
+        seq_id = f"{entry.object_id}/{entry.dataset}/{entry.attempt}"
+        for key, value in (("sequence_id", seq_id), ("object_id", entry.object_id), ("dataset", entry.dataset),
+                           ("attempt", entry.attempt)):
+            self.frames[key] += [value] * n
+        self.frames["frame"].append(np.arange(n, dtype=np.int32))
+        self.frames["time_s"].append(np.arange(n, dtype=np.float32) / np.float32(graspxl.FPS))
+        self.frames["betas"].append(np.zeros((n, 10), np.float32))
+        for key in ("hand_rot", "hand_pose", "hand_trans", "object_rot", "object_trans"):
+            self.frames[key].append(getattr(seq, key))
+        return seq_id
+
+    def columns(self) -> dict:
+        return {key: np.concatenate(value) if value and isinstance(value[0], np.ndarray) else value
+                for key, value in self.frames.items()}
+
+
+def _grasp_row(seq_id: str, entry: graspxl.SequenceEntry, seq: graspxl.Sequence, frame: int, split: str,
+               rest_wrist: np.ndarray, radius: float) -> dict:
+    rot, trans = hand_in_object_frame(seq.hand_rot[frame], seq.hand_trans[frame], seq.object_rot[frame],
+                                             seq.object_trans[frame], rest_wrist)
+    return {"sequence_id": seq_id, "object_id": entry.object_id, "split": split, "dataset": entry.dataset,
+            "attempt": entry.attempt, "num_frames": len(seq.hand_rot), "grasp_frame": frame,
+            "lift_height": float(seq.object_trans[frame, 2] - seq.object_trans[0, 2]),
+            "hand_rot": rot, "hand_pose": seq.hand_pose[frame], "hand_trans": trans, "betas": np.zeros(10),
+            "wrist": trans + rest_wrist, "world_hand_rot": seq.hand_rot[frame],
+            "world_hand_trans": seq.hand_trans[frame], "world_object_rot": seq.object_rot[frame],
+            "world_object_trans": seq.object_trans[frame],
+            "input_camera": camera.sequence_input_camera(seq.object_trans[0], seq.hand_trans[0], rest_wrist,
+                                                         radius).reshape(16)}
+
+
+def read_sequences(root: Path, objects: dict[str, tuple[str, float]], convention: str, hand: HandAsset,
+                   lift_threshold: float, base: Path, rejects: Rejects) -> _SequenceColumns:
+    """Frames and grasp rows of every usable sequence whose object (id -> split, radius) was ingested."""
+    entries, problems = graspxl.find_sequences(root)
+    for item, path, reason in problems:
+        rejects.add("sequence", item, display_path(path, base), reason)
+    rest_wrist = hand.rest_joints()[0]
+    out = _SequenceColumns()
+    for e in tqdm(entries, desc="sequences", unit="seq", disable=None):
+        item, shown = f"{e.object_id}/{e.dataset}/{e.attempt}", display_path(e.path, base)
+        if e.object_id not in objects:
+            rejects.add("sequence", item, shown, f"no ingested object '{e.object_id}' for this sequence")
+            continue
+        try:
+            seq = graspxl.to_original_convention(graspxl.read_sequence(e.path, e.object_id), convention,
+                                                 hand.hands_mean, rest_wrist)
+        except graspxl.SequenceError as exc:
+            rejects.add("sequence", item, shown, str(exc))
+            continue
+        seq_id = out.add_frames(e, seq)
+        frame = grasps.grasp_frame(seq.object_trans, lift_threshold)
+        if frame is None:
+            rejects.add("grasp", seq_id, shown, f"object never rises {lift_threshold * 1000:.1f} mm above its start")
+            continue
+        split, radius = objects[e.object_id]
+        out.grasp_rows.append(_grasp_row(seq_id, e, seq, frame, split, rest_wrist, radius))
+    return out
+
+
+def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, ycb_units: str, hand: HandAsset,
+           lift_threshold: float, test_fraction: float, base: Path) -> IngestResult:
+    """Read every input, reject what is broken with a reason, and build the four tables."""
+    if convention not in graspxl.CONVENTIONS:
+        raise ValueError(f"graspxl convention must be one of {graspxl.CONVENTIONS}, not {convention!r}")
+    for name, root in (("GraspXL", graspxl_root), ("YCB", ycb_root)):
+        if root and not Path(root).is_dir():
+            raise FileNotFoundError(f"{name} root is not a folder: {root}")
+    rejects = Rejects("ingest")
+    rows = read_graspxl_objects(graspxl_root, test_fraction, base, rejects) if graspxl_root else []
+    for row in read_ycb_objects(ycb_root, ycb_units, base, rejects) if ycb_root else []:
+        if any(r["object_id"] == row["object_id"] for r in rows):
+            rejects.add("object", row["object_id"], row["mesh_path"], "duplicate object id")
+        else:
+            rows.append(row)
+    objects = {r["object_id"]: (r["split"], 0.5 * float(np.linalg.norm(r["extents"]))) for r in rows}
+    seqs = read_sequences(graspxl_root, objects, convention, hand, lift_threshold, base, rejects) if graspxl_root \
+        else _SequenceColumns()
+    _check_synthesis_hand(graspxl_root, hand)
+    hand_meta = {"hand_model": hand.name, "hand_model_sha256": hand.checksum(),
+                 "rest_wrist_J0": [round(float(x), 9) for x in hand.rest_joints()[0]]}
+    seq_meta = {"source_convention": convention, "stored_convention": "original", "fps": graspxl.FPS,
+                **({"hand_model": hand.name, "hand_model_sha256": hand.checksum()} if convention != "original" else {})}
+    return IngestResult(
+        objects=tables.build_table(tables.OBJECTS, tables.rows_to_columns(tables.OBJECTS, rows)),
+        sequences=tables.with_metadata(tables.build_table(tables.SEQUENCES, seqs.columns()), seq_meta),
+        grasps=tables.with_metadata(
+            tables.build_table(tables.GRASPS, tables.rows_to_columns(tables.GRASPS, seqs.grasp_rows)),
+            {"grasp_rule": GRASP_RULE, "lift_threshold_m": lift_threshold, "source_convention": convention,
+             **hand_meta}),
+        rejects=rejects.table())

@@ -1,0 +1,97 @@
+"""The render stage's work: the hand alone, then every object's views, input images and grasp views, fanned out
+over the executor, with the views, hand_poses and rejects tables."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+
+from pipeline.core import meshes, tables
+from pipeline.core.executor import map_ordered
+from pipeline.core.rejects import Rejects, display_path
+from pipeline.hand import HandLayer
+from pipeline.hand.asset import HandAsset
+from pipeline.render.hand_views import hand_pose_set, render_hand_views
+from pipeline.render.records import write_sheet
+from pipeline.render.renderer import OBJECT, Renderer, object_mesh
+from pipeline.render.views import RenderSettings, render_grasp_views, render_object_views
+
+
+def _start_poses(sequences: pa.Table) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    first = sequences.filter(pa.compute.equal(sequences.column("frame"), 0)).to_pylist()
+    return {r["sequence_id"]: (np.asarray(r["object_rot"]), np.asarray(r["object_trans"])) for r in first}
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(asset: HandAsset, s: RenderSettings, grasps: dict, starts: dict, out: Path, base: Path) -> None:
+    """Per process: one renderer and hand layer, reused for every object the process renders."""
+    _WORKER.update(renderer=Renderer(s.size, s.size, s.fov_deg, s.supersample), layer=HandLayer(asset), asset=asset,
+                   settings=s, grasps=grasps, starts=starts, out=out, base=base)
+
+
+def _render_task(obj: dict) -> tuple[list[dict], list[tuple]]:
+    w = _WORKER
+    problems = Rejects("render")
+    rows = _render_one(w["renderer"], w["layer"], w["asset"], obj, w["grasps"].get(obj["object_id"], []),
+                       w["starts"], w["settings"], w["out"] / "images" / obj["object_id"], w["base"], problems,
+                       w["out"] / "sheets" / f"{obj['object_id']}.png")
+    return rows, problems.rows
+
+
+def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, asset: HandAsset, s: RenderSettings,
+                   out: Path, base: Path, only: list[str] | None = None, workers: int = 1,
+                   with_hand: bool = True) -> tuple:
+    """Render the hand alone (unless not with_hand), then every object (or those in only) and its grasps,
+    over workers processes, into out/images/<object>/ (the hand into out/images/hand/), with one sheet per
+    object in out/sheets/.
+
+    Returns the views, hand_poses and rejects tables.
+    """
+    by_object: dict[str, list[dict]] = {}
+    for g in grasps.to_pylist():
+        by_object.setdefault(g["object_id"], []).append(g)
+    grasp_poses = np.array(grasps.column("hand_pose").to_pylist(), np.float64).reshape(-1, 45) + asset.hands_mean
+    poses = hand_pose_set(asset, grasp_poses, s.hand_poses, s.heldout_every)
+    rows = []
+    if with_hand:
+        renderer = Renderer(s.size, s.size, s.fov_deg, s.supersample)
+        try:
+            rows = render_hand_views(renderer, asset, poses, s.hand_views, s, out / "images" / "hand", base)
+        finally:
+            renderer.close()
+    todo = [o for o in objects.to_pylist() if only is None or o["object_id"] in only]
+    results = map_ordered(_render_task, todo, workers, _init_worker,
+                          (asset, s, by_object, _start_poses(sequences), out, base), desc="render",
+                          gpu=os.environ.get("PYOPENGL_PLATFORM") == "egl")
+    if "renderer" in _WORKER:  # the work ran in this process
+        _WORKER.pop("renderer").close()
+    rejects = Rejects("render")
+    for obj_rows, problems in results:
+        rows += obj_rows
+        for problem in problems:
+            rejects.add(*problem)
+    return tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, rows)), poses, rejects.table()
+
+
+def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dict, grasp_rows: list[dict],
+                starts: dict, s: RenderSettings, out: Path, base: Path, rejects: Rejects, sheet: Path) -> list[dict]:
+    """All views of one object; a mesh that cannot be rendered becomes a reject."""
+    object_id, path = obj["object_id"], base / obj["mesh_path"]
+    try:
+        mesh = meshes.load_object_mesh(obj, base)
+        renderer.set_mesh(OBJECT, object_mesh(mesh, np.asarray(obj["base_color"])))
+    except (meshes.MeshError, ValueError, OSError) as exc:
+        rejects.add("object", object_id, display_path(path, base), f"cannot render: {exc}")
+        return []
+    verts = np.asarray(mesh.vertices)
+    rows = render_object_views(renderer, object_id, verts, s, out, base)
+    for g in grasp_rows:
+        rows += render_grasp_views(renderer, layer, asset, object_id, verts, g, starts[g["sequence_id"]], s, out, base)
+    renderer.set_mesh(OBJECT, None)
+    write_sheet(sheet, rows, base)
+    return rows

@@ -1,0 +1,92 @@
+"""The simulate stage's work: the trials of every grasp to test with each hand model, one object per task over the
+executor, the grasp accuracy per variant, hand and split, and MJCF scenes of chosen trials for the viewer."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pyarrow as pa
+
+from pipeline.core import meshes, tables
+from pipeline.core.executor import map_ordered
+from pipeline.hand.asset import HandAsset
+from pipeline.sim.runner import HANDS, GraspToTest, MeshDepth, TrialRunner, load_parts, scene_xml
+from pipeline.sim.scene import Physics
+from pipeline.sim.trial import DIRECTIONS, FINGER_NAMES, Protocol, TrialResult
+
+
+def trial_row(g: GraspToTest, hand: str, r: TrialResult) -> dict:
+    """A trials-table row."""
+    nan6 = [float("nan")] * len(DIRECTIONS)
+    return {"variant": g.variant, "method": g.method, "hand": hand, "grasp_id": g.grasp_id, "object_id": g.object_id,
+            "split": g.split, "contact_success": r.contact_success, "hold_success": r.hold_success,
+            "failure": r.failure, "fingers_touching": sum(r.contacts.get(f, False) for f in FINGER_NAMES),
+            **{f"touch_{f}": bool(r.contacts.get(f, False)) for f in FINGER_NAMES},
+            "penetration_m": r.penetration, "displacement_m": r.displacement or nan6,
+            "rotation_deg": r.rotation_deg or nan6, "sim_seconds": r.sim_seconds}
+
+
+def trials_table(rows: list[dict]) -> pa.Table:
+    return tables.build_table(tables.TRIALS, tables.rows_to_columns(tables.TRIALS, rows))
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(asset: HandAsset, physics: Physics, protocol: Protocol, hands: tuple, base: Path) -> None:
+    _WORKER.update(runner=TrialRunner(asset, physics, protocol), hands=hands, base=base)
+
+
+def _object_task(job: tuple) -> list[dict]:
+    obj, collision_row, tests = job
+    base, runner = _WORKER["base"], _WORKER["runner"]
+    mesh = meshes.load_object_mesh(obj, base)
+    mesh.merge_vertices(merge_tex=True, merge_norm=True)
+    depth, parts = MeshDepth(mesh), load_parts(collision_row, base)
+    return [trial_row(g, hand, runner.trial(g, parts, depth, hand)) for g in tests for hand in _WORKER["hands"]]
+
+
+def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], asset: HandAsset, physics: Physics,
+             protocol: Protocol, base: Path, hands: tuple[str, ...] = HANDS, workers: int = 1) -> pa.Table:
+    """The trials table of every grasp to test, with each hand, whose object has collision parts; one object
+    per task."""
+    parts = {r["object_id"]: r for r in collision.to_pylist()}
+    jobs = []
+    for obj in objects.to_pylist():
+        mine = [g for g in tests if g.object_id == obj["object_id"]]
+        if mine and obj["object_id"] in parts:
+            jobs.append((obj, parts[obj["object_id"]], mine))
+    rows = map_ordered(_object_task, jobs, workers, _init_worker, (asset, physics, protocol, tuple(hands), base),
+                       desc="simulate")
+    return trials_table([r for chunk in rows for r in chunk])
+
+
+def accuracy(trials: pa.Table) -> dict:
+    """Grasp accuracy under both rules per method (variant/method), hand and split (and over all splits)."""
+    out: dict = {}
+    for r in trials.to_pylist():
+        for split in (r["split"], "all"):
+            out.setdefault(f"{r['variant']}/{r['method']}/{r['hand']}/{split}", []).append(r)
+    return {key: {"trials": len(rows), "contact_rate": sum(r["contact_success"] for r in rows) / len(rows),
+                  "hold_rate": sum(r["hold_success"] for r in rows) / len(rows)} for key, rows in sorted(out.items())}
+
+
+def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table, collision: pa.Table,
+                 asset: HandAsset, physics: Physics, protocol: Protocol, base: Path) -> list[tuple[str, str]]:
+    """(file name, MJCF, {relative path: bytes} of the files it references) of each wanted trial, named
+    "variant/method/grasp_id" or a bare grasp id (its ground-truth grasp), with every hand."""
+    runner = TrialRunner(asset, physics, protocol)
+    parts = {r["object_id"]: r for r in collision.to_pylist()}
+    rows = {r["object_id"]: r for r in objects.to_pylist()}
+    by_key = {f"{g.variant}/{g.method}/{g.grasp_id}": g for g in tests}
+    out = []
+    for key in wanted:
+        g = by_key.get(key) or by_key.get(f"ground_truth/ground_truth/{key}")
+        if g is None or g.object_id not in parts:
+            raise ValueError(f"no trial {key!r} to save (give variant/method/grasp_id or a grasp id)")
+        visual = meshes.load_object_mesh(rows[g.object_id], base)
+        for hand in HANDS:
+            stem = f"{g.variant}-{g.method}-{g.grasp_id}-{hand}".replace("/", "-")
+            xml, files = scene_xml(runner, g, load_parts(parts[g.object_id], base), hand, visual, f"{stem}_files")
+            out.append((f"{stem}.xml", xml, {f"{stem}_files/{name}": data for name, data in files.items()}))
+    return out

@@ -1,0 +1,58 @@
+import numpy as np
+import pytest
+import trimesh
+from PIL import Image
+
+from pipeline.core import meshes
+from pipeline.objects.catalog import generate_object
+
+
+def _textured_trimesh() -> trimesh.Trimesh:
+    mesh, image = generate_object("cylinder_001", 0, 16)
+    visual = trimesh.visual.TextureVisuals(uv=mesh.uv, image=Image.fromarray(image))
+    return trimesh.Trimesh(mesh.vertices, mesh.faces, visual=visual, process=False)
+
+
+def test_glb_with_embedded_texture(tmp_path):
+    path = tmp_path / "thing.glb"
+    _textured_trimesh().export(path)
+    info = meshes.load_mesh(path, "thing")
+    assert info.textured and info.texture_path is None and len(info.faces) > 100
+    assert 0 < info.base_color.min() and info.base_color.max() < 1
+
+
+def test_ply_with_vertex_colours(tmp_path):
+    tm = trimesh.creation.icosphere(subdivisions=2, radius=0.04)
+    tm.visual.vertex_colors = np.tile([200, 40, 40, 255], (len(tm.vertices), 1))
+    path = tmp_path / "ball.ply"
+    tm.export(path)
+    info = meshes.load_mesh(path, "ball")
+    assert not info.textured and info.watertight
+    np.testing.assert_allclose(info.base_color, [200 / 255, 40 / 255, 40 / 255], atol=1e-6)
+
+
+def test_untextured_mesh_gets_the_documented_fallback_colour(tmp_path):
+    path = tmp_path / "plain.obj"
+    trimesh.creation.box((0.05, 0.06, 0.07)).export(path)
+    info = meshes.load_mesh(path, "plain")
+    assert not info.textured
+    np.testing.assert_allclose(info.base_color, meshes.fallback_color("plain"))
+
+
+def test_decompression_bomb_texture_is_refused(tmp_path, monkeypatch):
+    path = tmp_path / "big.png"
+    Image.new("RGB", (64, 64)).save(path)
+    monkeypatch.setattr(meshes, "MAX_TEXTURE_PIXELS", 1000)
+    with pytest.raises(meshes.MeshError, match="pixel limit"):
+        meshes.texture_mean(path)
+
+
+@pytest.mark.parametrize("extents,units,expected", [([0.1, 0.2], "auto", 1.0), ([12.0, 25.0, 8.0], "auto", 0.01),
+                                                    ([120.0, 250.0], "auto", 0.001), ([0.3], "mm", 0.001)])
+def test_unit_detection(extents, units, expected):
+    assert meshes.detect_scale(extents, units) == expected
+
+
+def test_unknown_units_are_refused():
+    with pytest.raises(ValueError, match="units"):
+        meshes.detect_scale([1.0], "inch")

@@ -1,0 +1,140 @@
+import hashlib
+
+import numpy as np
+import pytest
+import torch
+
+from pipeline.core import tables
+from pipeline.core.ids import split_for
+from pipeline.hand import HandLayer
+from pipeline.steps.ingest import ingest
+from tests.pipeline.ingest.corpus import BROKEN_EXPECTED, save_sequence, sequence_dict, write_broken_corpus, write_ycb
+
+
+def _run(root, hand, base, **kw):
+    args = dict(convention="original", ycb_root=None, ycb_units="auto", lift_threshold=0.005, test_fraction=0.2)
+    args.update(kw)
+    return ingest(root, args["convention"], args["ycb_root"], args["ycb_units"], hand, args["lift_threshold"],
+                  args["test_fraction"], base)
+
+
+@pytest.fixture(scope="module")
+def fixture_result(graspxl_example, open_hand):
+    return _run(graspxl_example, open_hand, graspxl_example)
+
+
+def test_every_graspxl_example_sequence_ingests(fixture_result):
+    r = fixture_result
+    assert r.rejects.num_rows == 0
+    assert r.objects.num_rows == 6 and r.grasps.num_rows == 28
+    assert len(set(r.sequences.column("sequence_id").to_pylist())) == 28
+    objects = r.objects.to_pandas()
+    assert set(objects.source) == {"graspxl"} and not objects.textured.any()
+    assert (objects.num_faces <= 3000).all() and ((objects.extents.map(max) > 0.05)).all()
+    assert set(objects.split) <= {"train", "test"}
+
+
+def test_grasp_frame_is_the_first_5mm_rise(fixture_result):
+    seq = fixture_result.sequences.to_pandas()
+    for g in fixture_result.grasps.to_pylist():
+        z = np.stack(seq[seq.sequence_id == g["sequence_id"]].object_trans.to_numpy())[:, 2]
+        rise = z - z[0]
+        assert rise[g["grasp_frame"]] >= 0.005 and (rise[:g["grasp_frame"]] < 0.005).all()
+
+
+def test_object_frame_grasp_reproduces_the_world_hand(fixture_result, open_hand):
+    """Posing the hand from object-frame params, then moving it by the object pose, gives the world hand."""
+    from scipy.spatial.transform import Rotation
+
+    layer = HandLayer(open_hand, dtype=torch.float64)
+    g = fixture_result.grasps.to_pandas()
+
+    def t(col):
+        return torch.as_tensor(np.stack(g[col].to_numpy()), dtype=torch.float64)
+
+    world = layer(t("world_hand_rot"), t("hand_pose"), None, t("world_hand_trans")).vertices
+    local = layer(t("hand_rot"), t("hand_pose"), None, t("hand_trans")).vertices
+    r_obj = torch.as_tensor(Rotation.from_rotvec(np.stack(g.world_object_rot)).as_matrix())
+    moved = torch.einsum("bkl,bvl->bvk", r_obj, local) + t("world_object_trans")[:, None]
+    assert (moved - world).abs().max() < 1e-5
+    wrist = layer(t("hand_rot"), t("hand_pose"), None, t("hand_trans")).joints[:, 0]
+    assert (wrist - t("wrist")).abs().max() < 1e-6
+
+
+def test_tabletop_convention_reads_to_the_same_tables(tmp_path, open_hand):
+    from pipeline.objects.catalog import write_catalog
+
+    for name in ("orig", "table"):
+        write_catalog(tmp_path / name, 1, seed=0, texture_size=16)
+    data = sequence_dict("box_000")
+    save_sequence(tmp_path / "orig", "box_000", 1, data)
+    hand = data["right_hand"]
+    table_data = {**data, "right_hand": {"rot": hand["rot"], "pose": hand["pose"] + open_hand.hands_mean.astype(
+        np.float32), "trans": hand["trans"] + open_hand.rest_joints()[0].astype(np.float32)}}
+    save_sequence(tmp_path / "table", "box_000", 0, table_data)
+    a = _run(tmp_path / "orig", open_hand, tmp_path).grasps.to_pandas()
+    b = _run(tmp_path / "table", open_hand, tmp_path, convention="tabletop").grasps.to_pandas()
+    for col in ("hand_rot", "hand_pose", "hand_trans", "wrist"):
+        np.testing.assert_allclose(np.stack(a[col]), np.stack(b[col]), atol=1e-5)
+    assert b.attempt.tolist() == [0]
+
+
+def test_broken_inputs_are_rejected_with_reasons_and_the_rest_ingests(tmp_path, open_hand):
+    write_broken_corpus(tmp_path)
+    r = _run(tmp_path, open_hand, tmp_path)
+    rejects = r.rejects.to_pylist()
+    for kind, item, fragment in BROKEN_EXPECTED:
+        match = [x for x in rejects if x["kind"] == kind and x["item"] == item]
+        assert match, f"no {kind} reject for {item}: {rejects}"
+        assert fragment in match[0]["reason"], (item, match[0]["reason"])
+        assert match[0]["file"]
+    assert len(rejects) == len(BROKEN_EXPECTED)
+    assert sorted(r.objects.column("object_id").to_pylist()) == ["good_a", "good_b"]
+    assert r.grasps.column("sequence_id").to_pylist() == ["good_a/mano_dataset_1/1"]
+    assert set(r.sequences.column("sequence_id").to_pylist()) == {"good_a/mano_dataset_1/1",
+                                                                  "good_b/mano_dataset_1/1"}
+
+
+@pytest.mark.parametrize("scale,units,expected", [(100.0, "auto", 0.01), (1.0, "auto", 1.0), (1000.0, "auto", 0.001),
+                                                  (100.0, "cm", 0.01)])
+def test_ycb_layouts_units_and_recentring(tmp_path, open_hand, scale, units, expected):
+    made = write_ycb(tmp_path / "ycb", units_scale=scale)
+    r = _run(None, open_hand, tmp_path, ycb_root=tmp_path / "ycb", ycb_units=units)
+    objects = r.objects.to_pandas().set_index("object_id")
+    assert sorted(objects.index) == sorted(made) and r.rejects.num_rows == 0
+    assert (objects.split == "zeroshot").all() and (objects.source == "ycb").all()
+    np.testing.assert_allclose(objects.scale_to_m, expected)
+    box = objects.loc["003_cracker_box"]
+    assert box.mesh_path.endswith("003_cracker_box/google_16k/textured.obj") and box.textured
+    assert box.texture_path.endswith("textured.png")
+    assert 0.04 < max(box.extents) < 0.25
+    np.testing.assert_allclose(box.center_offset, [0.02, -0.03, 0.05], atol=1e-6)
+
+
+def test_single_ycb_object_folder(tmp_path, open_hand):
+    made = write_ycb(tmp_path / "ycb", units_scale=1.0)
+    r = _run(None, open_hand, tmp_path, ycb_root=made["003_cracker_box"].parents[1])
+    assert r.objects.column("object_id").to_pylist() == ["003_cracker_box"]
+
+
+def test_same_inputs_give_same_bytes(tmp_path, graspxl_example, open_hand):
+    digests = []
+    for run in ("a", "b"):
+        r = _run(graspxl_example, open_hand, graspxl_example)
+        for name in ("objects", "sequences", "grasps", "rejects"):
+            tables.write_table(getattr(r, name), tmp_path / run / f"{name}.parquet")
+        digests.append([hashlib.sha256((tmp_path / run / f"{n}.parquet").read_bytes()).hexdigest()
+                        for n in ("objects", "sequences", "grasps", "rejects")])
+    assert digests[0] == digests[1]
+
+
+def test_split_is_stable_and_about_80_20():
+    ids = [f"obj{i:04d}" for i in range(2000)]
+    splits = [split_for(i, 0.2) for i in ids]
+    assert 0.17 < splits.count("test") / len(ids) < 0.23
+    assert [split_for(i, 0.2) for i in ids[:100]] == splits[:100]
+
+
+def test_missing_root_is_a_clear_error(tmp_path, open_hand):
+    with pytest.raises(FileNotFoundError, match="GraspXL root"):
+        _run(tmp_path / "nope", open_hand, tmp_path)
