@@ -89,7 +89,7 @@ GRASPS = _schema("grasps", "One row per sequence: the hand at the grasp frame, i
     _f("world_hand_trans", vec(3), "hand_trans in the world frame at the grasp frame", "m"),
     _f("world_object_rot", vec(3), "object orientation in the world at the grasp frame", "rad"),
     _f("world_object_trans", vec(3), "object position in the world at the grasp frame", "m"),
-    _f("input_camera", vec(16), "canonical input camera (pipeline.camera.sequence_input_camera): camera-to-world "
+    _f("input_camera", vec(16), "canonical input camera (pipeline.core.camera.sequence_input_camera): camera-to-world "
        "row-major, OpenCV axes, world frame, looking at the object's start position so that the hand enters the "
        "image from the bottom right", "m"),
 ], ["object_id", "dataset", "attempt"])
@@ -214,7 +214,7 @@ TRIALS = _schema("trials", "One row per simulated grasp trial (MuJoCo): a hand m
     _f("hold_success", pa.bool_(), "the stricter rule: also held within the displacement and rotation limits in "
        "all six directions"),
     _f("failure", pa.string(), "empty on success; nan_prediction | penetration | few_contacts | pushed_out | "
-       "dropped"),
+       "dropped | sim_warning (MuJoCo warned: not scored)"),
     _f("fingers_touching", pa.int32(), "fingers (thumb to pinky) touching after closing"),
     *[_f(f"touch_{f}", pa.bool_(), f"the {f} touches the object after closing")
       for f in ("thumb", "index", "middle", "ring", "pinky")],

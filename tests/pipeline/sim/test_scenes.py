@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from pipeline.grasp.optimize import GraspModel
+from pipeline.grasp.optimize import GraspModel, GraspSettings
 from pipeline.grasp.surface import ObjectSurface
 from pipeline.grasp.synthesize import SynthSettings, final_tries, synthesize_grasps
 from pipeline.objects.catalog import generate_object
@@ -21,14 +21,15 @@ from pipeline.sim.trial import Protocol, run_trial, sim_warnings
 
 @pytest.fixture(scope="module")
 def family_grasps(open_hand):
-    """Per family: (a grasp of one generated object, its collision parts, its depth probe)."""
-    model, out = GraspModel(open_hand), {}
+    """Per family: (a grasp of one generated object, its collision parts, its depth probe); a short optimisation,
+    since a hand at or near the object is what the scenes need, not a grasp that passes."""
+    model, quick, out = GraspModel(open_hand), SynthSettings(attempts=1, retries=0, grasp=GraspSettings(steps=60)), {}
     for family in FAMILIES:
         mesh, _ = generate_object(f"{family}_000", seed=0, texture_size=8)
         closed = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
         closed.merge_vertices(merge_tex=True, merge_norm=True)
         surface = ObjectSurface(closed.vertices, closed.faces)
-        tries = synthesize_grasps(model, surface, float(closed.vertices[:, 2].min()), SynthSettings(attempts=1))
+        tries = synthesize_grasps(model, surface, float(closed.vertices[:, 2].min()), quick)
         t = final_tries(tries)[0]
         g = GraspToTest("test", "test", family, family, "", t.grasp.rot, t.grasp.pose - open_hand.hands_mean,
                         np.zeros(10), t.grasp.trans)
