@@ -235,6 +235,24 @@ stages:
     metrics:
       - ${simulate.metrics_file}:
           cache: false
+  compare:
+    cmd: python -m stages.compare
+    deps:
+      - stages/__init__.py
+      - stages/compare.py
+      - pipeline/__init__.py
+      - pipeline/core
+      - pipeline/steps/__init__.py
+      - pipeline/steps/compare.py
+      - ${evaluate.predictions_dir}
+      - ${compare.trials_file}
+    params:
+      - compare
+      - variants
+      - simulate.baselines_from
+    metrics:
+      - ${compare.out_file}:
+          cache: false
   report:
     cmd: python -m stages.report
     deps:

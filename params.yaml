@@ -30,6 +30,7 @@ ingest:
   ycb_units: auto               # auto | m | cm | mm
   lift_threshold_m: 0.005       # grasp frame: first frame the object has risen this much
   test_fraction: 0.2            # share of objects in the test split (stable hash of the id)
+  val_fraction: 0.3             # share of the other objects in the validation split (every choice is made on it)
   out_dir: data/tables
 render:
   tables_dir: data/tables       # ingest's tables (objects, grasps, sequences)
@@ -77,13 +78,17 @@ collision:
   seed: 0
   workers: 2
 variants:                       # the Table I variants: train@<name> and evaluate@<name> (dvc.yaml), simulated, reported
-  full: {photometric: true, input_size: 128, stride: 7, pose_transl: true}
-  no_photometric: {photometric: false, input_size: 128, stride: 7, pose_transl: true}
-  input_64: {photometric: true, input_size: 64, stride: 7, pose_transl: true}
-  stride_14: {photometric: true, input_size: 128, stride: 14, pose_transl: true}
-  no_pose_transl: {photometric: true, input_size: 128, stride: 7, pose_transl: false}
-# photometric: add the 3DGS photometric loss (alpha schedule); input_size: input image edge (the paper: 512,
-# ablation 224); stride: ViT patch stride 7 or 14 (the small CNN: 8 or 16); pose_transl: keep L_pose and L_transl
+  full: {backbone: pretrained, photometric: true, alpha_schedule: true, input_size: 128, stride: 7, pose_transl: true}
+  no_photometric: {backbone: pretrained, photometric: false, alpha_schedule: false, input_size: 128, stride: 7,
+                   pose_transl: true}
+  schedule_only: {backbone: pretrained, photometric: false, alpha_schedule: true, input_size: 128, stride: 7,
+                  pose_transl: true}
+# backbone: pretrained (DINOv2 when train.dinov2_checkpoint is set, else EfficientNet-Lite0's ImageNet weights,
+# frozen) or small (a CNN trained from scratch); photometric: add the 3DGS photometric loss; alpha_schedule: weight
+# L_mano by the alpha schedule (without photometric: the schedule-only control); input_size: input image edge (the
+# paper: 512, ablation 224); stride: 7 or 14 (Lite0 and the small CNN: 8 or 16); pose_transl: keep L_pose, L_transl
+# The paper's other ablations (input_64, stride_14, no_pose_transl) and the small CNN (small_cnn) are left out of
+# the default run for time; docs/guide.md has the lines that add them.
 train:
   variant: full                 # which of variants (dvc.yaml sets it per stage); models/<variant>/, dvclive/<variant>/
   tables_dir: data/tables
@@ -92,20 +97,26 @@ train:
   hand_ply: data/hand_splat/hand.ply
   models_dir: models
   live_dir: dvclive
-  dinov2_checkpoint: ""         # DINOv2 .pth or .safetensors; empty: $GRASPLAT_DINOV2, or the small trainable CNN
+  dinov2_checkpoint: ""         # DINOv2 .pth or .safetensors; empty: $GRASPLAT_DINOV2, or EfficientNet-Lite0
   dvt_checkpoint: ""            # DVT denoiser block .pth (for that DINOv2); empty: $GRASPLAT_DVT, or none
   zeroshot_family: torus        # generated family held out as the zero-shot set when there is no YCB
+  seeds: [0, 1, 2]              # each variant trains once per seed (models/<variant>/seed-<k>/); intervals over them
+  head_width: 128               # the head's transformer width (its MLP twice that); widen at the paper's scale
+  head_layers: 2                # the head's encoder and decoder layers (each)
   photometric_warmup: 10        # epochs of the MANO loss alone before the schedule starts (the paper: 0)
-  epochs: 20
+  epochs: 20                    # the kept epoch is the one with the lowest validation MJE
   batch_size: 16                # images per step
-  lr: 0.001                     # CNN and MLP (the paper: 1e-5 for its pretrained DINOv2; raised for the small default)
+  lr: 0.001                     # the head's MLP and a trainable CNN (the paper: 1e-5 for its DINOv2)
   attention_lr: 0.0001          # the head's transformer, queries, projection, heatmap sharpness (1e-3 collapses it)
   weight_decay: 0.01
   lr_step: 7                    # epochs between learning-rate decays (x lr_gamma)
   lr_gamma: 0.7
-  render_size: 48               # photometric loss resolution (grasp views downsampled)
+  render_size: 96               # photometric loss resolution
+  photometric_crop: true        # render the square around hand and object (from each view's labels), not the view
+  crop_margin: 0.05             # of the square's side, added on every edge
   photometric_samples: 2        # batch members rendered for the photometric loss per step
-  seed: 0
+  joints2d_weight: 100.0        # the 2D joint term (ours: soft-argmax joints against the projected ground truth)
+  joints2d_scheduled: false     # weight the 2D term by alpha too (else it stays on throughout)
   backend: auto
 evaluate:
   variant: full
@@ -140,6 +151,12 @@ simulate:
   max_displacement_m: 0.02      # hold rule: the object moves less than this ...
   max_rotation_deg: 15.0        # ... and turns less than this, in every direction
   workers: 2
+compare:
+  predictions_dir: data/predictions
+  trials_file: data/trials/trials.parquet
+  reference: full               # the variant each other one is compared with, paired over seeds
+  resamples: 2000               # object-cluster bootstrap resamples of the model-minus-baseline intervals
+  out_file: metrics/table1.json # Table I with intervals, tests and one sentence per comparison (dvc metrics show)
 report:
   out_file: data/report/index.html  # one self-contained page: images embedded, plots as inline SVG
   snapshots: 4                  # MuJoCo trial snapshots (per hand: a ground-truth success, a model failure)

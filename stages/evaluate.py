@@ -26,8 +26,9 @@ def main(argv: list[str] | None = None) -> None:
     atomic.write_text(section.metrics_dir / f"{section.variant}.json",
                       json.dumps(metrics, indent=2, sort_keys=True) + "\n")
     for key, value in metrics["results"].items():
-        log.info("%s %s: MJE %.2f cm, RRE %.1f deg, translation %.2f cm over %d grasps", section.variant, key,
-                 value["mje_cm"], value["rre_deg"], value["transl_cm"], value["grasps"])
+        log.info("%s %s: MJE %.2f cm, RRE %.1f deg, translation %.2f cm over %d grasps (mean of %d seeds)",
+                 section.variant, key, value["mje_cm_mean"], value["rre_deg_mean"], value["transl_cm_mean"],
+                 value["grasps"], value["seeds"])
 
 
 if __name__ == "__main__":

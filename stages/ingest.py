@@ -21,7 +21,7 @@ def main(argv: list[str] | None = None) -> None:
         hand = load_hand(hand_params.model, cache=hand_params.cache_npz)
         result = ingest(Path(section.graspxl_root) if section.graspxl_root else None, section.graspxl_convention,
                         Path(section.ycb_root) if section.ycb_root else None, section.ycb_units, hand,
-                        section.lift_threshold_m, section.test_fraction, Path.cwd())
+                        section.lift_threshold_m, section.test_fraction, Path.cwd(), section.val_fraction)
     except (FileNotFoundError, ValueError, HandAssetError) as exc:
         raise SystemExit(f"ingest failed: {exc}") from None
     for name in ("objects", "sequences", "grasps", "rejects"):

@@ -17,7 +17,7 @@ from pipeline.steps.report import report_html
 
 log = logging.getLogger("grasplat.report")
 SECTIONS = ("hand", "synthesize", "ingest", "render", "fit_objects", "fit_hand", "collision", "variants", "train",
-            "evaluate", "simulate", "shards")
+            "evaluate", "simulate", "compare", "shards")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> None:
             "hand": params["fit_hand"].out_dir, "collision": params["collision"].out_dir,
             "predictions": params["evaluate"].predictions_dir, "trials": sim.out_dir}
     run = load_run(dirs, list(params["variants"]), params["evaluate"].metrics_dir, sim.metrics_file,
-                   params["train"].live_dir)
+                   params["train"].live_dir, params["compare"].out_file)
     if not run.objects:
         raise SystemExit(f"report failed: no objects table in {dirs['tables']} (run the pipeline first)")
     sheet_dirs = [dirs["splats"], *sorted((params["shards"].dir / "fit_objects").glob("shard-*"))]

@@ -35,8 +35,9 @@ def main(argv: list[str] | None = None) -> None:
                  .to_pylist()}
     tests = ground_truth(grasps, evaluated)
     for variant, table in predictions.items():
-        methods = ("model", "mean", "retrieval") if variant == section.baselines_from else ("model",)
-        tests += from_predictions(table, grasps, views, methods)
+        tests += from_predictions(table, grasps, views, ("model",))
+        if variant == section.baselines_from:  # the baselines once, from the variant's first seed
+            tests += from_predictions(table, grasps, views, ("mean", "retrieval"), first_seed_only=True)
     physics, protocol = pick(Physics, section), pick(Protocol, section)
     trials = simulate(objects, collision, tests, asset, physics, protocol, base, tuple(section.hands),
                       workers=section.workers)

@@ -1,4 +1,5 @@
-"""Train one named variant of the grasp regressor (MANO losses, then the photometric loss through 3DGS)."""
+"""Train one named variant of the grasp regressor once per seed (MANO losses, then the photometric loss through
+3DGS), keeping each seed's epoch with the lowest validation MJE."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from pipeline.core import atomic
 from pipeline.core.cli import stage_params
 from pipeline.hand import HandAssetError, load_hand
 from pipeline.model.train import save_torch
-from pipeline.steps.train import train_variant
+from pipeline.steps.train import Trained, train_variant
 
 log = logging.getLogger("grasplat.train")
 
@@ -21,20 +22,20 @@ def main(argv: list[str] | None = None) -> None:
     if section.variant not in variants:
         raise SystemExit(f"train failed: no variant {section.variant!r} in params.yaml (variants: "
                          f"{', '.join(variants)})")
+    def write(seed: int, trained: Trained) -> None:
+        out = section.models_dir / section.variant / f"seed-{seed}"
+        save_torch(out / "model.pt", trained.state)
+        atomic.write_text(out / "info.json", json.dumps(trained.info, indent=2, sort_keys=True) + "\n")
+        info = trained.info
+        log.info("train %s seed %d: %d grasps in %d images, backbone %s, kept epoch %d (%s%s)", section.variant,
+                 seed, info["train_grasps"], info["train_images"], info["backbone"]["kind"], info["kept_epoch"],
+                 info["kept_by"], f": {info['kept']['val/mje_cm']:.2f} cm" if "val/mje_cm" in info["kept"] else "")
+
     try:
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
-        trained = train_variant(asset, section, section.variant, variants[section.variant], Path.cwd())
+        train_variant(asset, section, section.variant, variants[section.variant], Path.cwd(), write)
     except (FileNotFoundError, ValueError, HandAssetError) as exc:
         raise SystemExit(f"train failed: {exc}") from None
-    if trained is None:  # a torchrun rank other than 0
-        return
-    out = section.models_dir / section.variant
-    save_torch(out / "model.pt", trained.state)
-    atomic.write_text(out / "info.json", json.dumps(trained.info, indent=2, sort_keys=True) + "\n")
-    info = trained.info
-    log.info("train %s: %d grasps in %d images, backbone %s, final loss %.4g", section.variant, info["train_grasps"],
-             info["train_images"], info["backbone"]["kind"], info["final"].get("total", float("nan")))
-
 
 if __name__ == "__main__":
     main()

@@ -21,7 +21,10 @@ TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "ret
                    "hand_views": 2},
         "fit_objects": {"gaussians": 600, "iterations": 30, "sh_degree": 1},
         "fit_hand": {"per_face": 1, "iterations": 30},
-        "train": {"epochs": 2, "batch_size": 4, "render_size": 16, "photometric_samples": 1}}
+        "ingest": {"test_fraction": 0.7, "val_fraction": 0.0},  # bottle_002 test (validation: tests/pipeline/model)
+        "train": {"epochs": 2, "batch_size": 4, "render_size": 16, "photometric_samples": 1, "seeds": [0, 1],
+                  "photometric_warmup": 0},  # L_img on in the second epoch
+        "compare": {"resamples": 50}}
 TINY_INPUT = 32  # every variant's input image edge
 
 
@@ -54,8 +57,8 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     params = yaml.safe_load((tmp_path / "params.yaml").read_text())
     for section, values in TINY.items():
         params[section].update(values)
-    for variant in params["variants"].values():
-        variant["input_size"] = TINY_INPUT
+    params["variants"]["small_cnn"] = {**params["variants"]["full"], "backbone": "small"}  # an added entry
+    params["variants"] = {name: {**v, "input_size": TINY_INPUT} for name, v in params["variants"].items()}
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     (tmp_path / "dvc.lock").unlink(missing_ok=True)
     for args in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "tiny"]):
@@ -63,11 +66,12 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     dvc = [sys.executable, "-m", "dvc"]
     first = _run(dvc + ["repro"], tmp_path)
     for stage in ("synthesize", "ingest", "render@0", "render_merge", "fit_objects@0", "fit_objects_merge", "fit_hand",
-                  "train@full", "train@no_photometric", "evaluate@full", "evaluate@stride_14", "collision", "simulate",
-                  "report"):
+                  "train@full", "train@schedule_only", "train@small_cnn", "evaluate@full", "evaluate@no_photometric",
+                  "collision", "simulate", "compare", "report"):
         assert f"Running stage '{stage}'" in first
     objects = pq.read_table(tmp_path / "data/tables/objects.parquet")
     assert objects.num_rows == 3 and set(objects.column("source").to_pylist()) == {"embedded"}
+    assert sorted(objects.column("split").to_pylist()) == ["test", "train", "train"]
     assert pq.read_table(tmp_path / "data/tables/rejects.parquet").num_rows == 0
     tries = pq.read_table(tmp_path / "data/synth/grasp_tries.parquet")
     grasps = pq.read_table(tmp_path / "data/tables/grasps.parquet")
@@ -81,10 +85,17 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     assert check.num_rows == (views.column("kind").to_numpy(zero_copy_only=False) == "grasp").sum()
     assert (tmp_path / "data/hand_splat/hand.ply").is_file()
     metrics = json.loads((tmp_path / "metrics/full.json").read_text())
-    assert "small trainable CNN" in metrics["backbone"]
-    assert (tmp_path / "dvclive/full/metrics.json").is_file()
+    assert "EfficientNet-Lite0" in metrics["backbone"] and metrics["seeds"] == [0, 1]
+    assert "small CNN" in json.loads((tmp_path / "metrics/small_cnn.json").read_text())["backbone"]
+    assert {p.name for p in (tmp_path / "models/full").iterdir()} == {"seed-0", "seed-1"}
+    info = json.loads((tmp_path / "models/full/seed-0/info.json").read_text())
+    assert info["kept_by"] == "last epoch (no validation split)"
+    live = json.loads((tmp_path / "dvclive/full/metrics.json").read_text())
+    assert {"grad_share", "train"} <= set(live["seed-0"]) and live["seed-0"]["train"]["img"] > 0
+    assert "sentences" in json.loads((tmp_path / "metrics/table1.json").read_text())
     trials = pq.read_table(tmp_path / "data/trials/trials.parquet")
     predicted = set(pq.read_table(tmp_path / "data/predictions/full.parquet").column("method").to_pylist())
+    assert predicted == {"model", "mean", "retrieval"}
     assert set(trials.column("method").to_pylist()) == {"ground_truth"} | predicted
     assert "ground_truth/ground_truth/mano_capsule/all" in json.loads((tmp_path / "metrics/simulate.json").read_text())
     _check_report(tmp_path / "data/report/index.html", objects.num_rows, bool(predicted))
@@ -111,5 +122,5 @@ def _check_plots_and_metrics(root: Path, dvc: list[str]) -> None:
     markup = re.sub(r"<script[^>]*>.*?</script>", "", page, flags=re.S)
     assert "vegaEmbed(" in page and "<script src" not in page and external_loads(markup) == []
     shown = _run(dvc + ["metrics", "show"], root)
-    for name in ("metrics/full.json", "metrics/simulate.json", "dvclive/full/metrics.json"):
+    for name in ("metrics/full.json", "metrics/simulate.json", "metrics/table1.json", "dvclive/full/metrics.json"):
         assert name in shown

@@ -58,6 +58,7 @@ class Ingest:
     ycb_units: Units
     lift_threshold_m: float
     test_fraction: float
+    val_fraction: float
     out_dir: Path
 
 
@@ -120,7 +121,9 @@ class Collision:
 
 @dataclass(frozen=True)
 class Variant:
+    backbone: Literal["pretrained", "small"]
     photometric: bool
+    alpha_schedule: bool
     input_size: int
     stride: int
     pose_transl: bool
@@ -138,6 +141,9 @@ class Train:
     dinov2_checkpoint: str
     dvt_checkpoint: str
     zeroshot_family: str
+    seeds: list[int]
+    head_width: int
+    head_layers: int
     photometric_warmup: int
     epochs: int
     batch_size: int
@@ -147,8 +153,11 @@ class Train:
     lr_step: int
     lr_gamma: float
     render_size: int
+    photometric_crop: bool
+    crop_margin: float
     photometric_samples: int
-    seed: int
+    joints2d_weight: float
+    joints2d_scheduled: bool
     backend: Backend
 
 
@@ -192,6 +201,15 @@ class Simulate:
 
 
 @dataclass(frozen=True)
+class Compare:
+    predictions_dir: Path
+    trials_file: Path
+    reference: str
+    resamples: int
+    out_file: Path
+
+
+@dataclass(frozen=True)
 class Report:
     out_file: Path
     snapshots: int
@@ -202,6 +220,6 @@ class Report:
 SECTIONS: dict[str, type] = {
     "compute": Compute, "shards": Shards, "hand": Hand, "synthesize": Synthesize, "ingest": Ingest,
     "render": Render, "fit_objects": FitObjects, "fit_hand": FitHand, "collision": Collision, "variants": Variant,
-    "train": Train, "evaluate": Evaluate, "simulate": Simulate, "report": Report,
+    "train": Train, "evaluate": Evaluate, "simulate": Simulate, "compare": Compare, "report": Report,
 }
 MAPPINGS = {"variants"}  # sections that map names to one of their type each

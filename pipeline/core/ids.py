@@ -19,7 +19,10 @@ def stable_hash(text: str) -> int:
     return int(hashlib.sha256(text.encode()).hexdigest()[:16], 16)
 
 
-def split_for(object_id: str, test_fraction: float) -> str:
-    """'test' for a stable hash-chosen test_fraction of ids, else 'train'; unaffected by other objects."""
+def split_for(object_id: str, test_fraction: float, val_fraction: float = 0.0) -> str:
+    """'test' for a stable hash-chosen test_fraction of ids, 'val' for val_fraction of the others, else 'train';
+    unaffected by other objects (the validation objects are carved from what would be training ones)."""
     u = stable_hash(object_id) / 2**64
-    return "test" if u < test_fraction else "train"
+    if u < test_fraction:
+        return "test"
+    return "val" if u < test_fraction + val_fraction * (1 - test_fraction) else "train"

@@ -17,7 +17,7 @@ import pyarrow.parquet as pq
 
 from pipeline.core import atomic
 
-SCHEMA_VERSION = "1.2"  # 1.2: splats has no run times (the same inputs give the same bytes)
+SCHEMA_VERSION = "1.3"  # 1.3: a validation split; predictions and trials per training seed, aligned errors
 
 
 def vec(n: int) -> pa.DataType:
@@ -47,7 +47,8 @@ OBJECTS = _schema("objects", "One row per object mesh, in metres after scale_to_
     _f("object_id", pa.string(), "object identifier: GraspXL uid, generated name or YCB folder"),
     _f("source", pa.string(), "embedded | graspxl | ycb"),
     _f("size_class", pa.string(), "GraspXL size folder (small, medium, large); empty for YCB"),
-    _f("split", pa.string(), "train | test (80/20 by hash of object_id) | zeroshot (YCB)"),
+    _f("split", pa.string(), "train | val | test (by a stable hash of object_id: ingest.test_fraction, then "
+       "ingest.val_fraction of the rest) | zeroshot (YCB)"),
     _f("mesh_path", pa.string(), "mesh file, relative to the project root when inside it"),
     _f("texture_path", pa.string(), "diffuse texture image; null when untextured or embedded in the mesh file",
        nullable=True),
@@ -167,8 +168,10 @@ PREDICTIONS = _schema("predictions", "One row per grasp and method: predicted an
                       "and joints, in the input camera's frame (OpenCV axes), with the per-grasp errors.", [
     _f("method", pa.string(), "model | mean (training-set mean grasp) | retrieval (nearest training image)"),
     _f("variant", pa.string(), "the trained variant (the baselines use its backbone and split)"),
+    _f("seed", pa.int32(), "training seed of the model (the baselines: of the model whose backbone they use)"),
     _f("grasp_id", pa.string(), "sequence_id of the grasp"),
     _f("object_id", pa.string(), "object grasped"),
+    _f("family", pa.string(), "shape family of a generated object (box, mug, ...), else other"),
     _f("split", pa.string(), "test | zeroshot"),
     _f("pred_global_orient", vec(3), "predicted MANO global rotation, axis-angle", "rad"),
     _f("gt_global_orient", vec(3), "ground-truth MANO global rotation, axis-angle", "rad"),
@@ -182,7 +185,15 @@ PREDICTIONS = _schema("predictions", "One row per grasp and method: predicted an
     _f("mje_cm", pa.float32(), "mean joint error over the 21 joints", "cm"),
     _f("rre_deg", pa.float32(), "geodesic wrist-rotation error", "deg"),
     _f("transl_cm", pa.float32(), "wrist translation error", "cm"),
-], ["method", "split", "grasp_id"])
+    _f("root_mje_cm", pa.float32(), "mean joint error with both wrists moved to the origin (shape and "
+       "orientation)", "cm"),
+    _f("pa_mje_cm", pa.float32(), "mean joint error after the best similarity alignment (Procrustes: "
+       "articulation only)", "cm"),
+    _f("nearest_mje_cm", pa.float32(), "mean joint error to the nearest ground-truth grasp of the same object",
+       "cm"),
+    _f("nearest_rre_deg", pa.float32(), "wrist rotation error to the nearest ground-truth grasp of the same "
+       "object", "deg"),
+], ["method", "seed", "split", "grasp_id"])
 
 HAND_POSES = _schema("hand_poses", "Hand poses rendered alone for the hand model's 3DGS fit.", [
     _f("pose_id", pa.int32(), "pose index"),
@@ -206,10 +217,12 @@ TRIALS = _schema("trials", "One row per simulated grasp trial (MuJoCo): a hand m
                  "the object, then held against forces along +x, -x, +y, -y, +z, -z of the object's frame.", [
     _f("variant", pa.string(), "trained variant whose prediction this is; ground_truth for the dataset's grasps"),
     _f("method", pa.string(), "model | mean | retrieval | ground_truth"),
+    _f("seed", pa.int32(), "training seed of the model's prediction; the first seed for the baselines, -1 for "
+       "ground truth"),
     _f("hand", pa.string(), "mano_capsule | softhand"),
     _f("grasp_id", pa.string(), "sequence_id of the grasp"),
     _f("object_id", pa.string(), "object grasped"),
-    _f("split", pa.string(), "train | test | zeroshot"),
+    _f("split", pa.string(), "train | val | test | zeroshot"),
     _f("contact_success", pa.bool_(), "the paper's rule: at least two fingers touch the object after closing"),
     _f("hold_success", pa.bool_(), "the stricter rule: also held within the displacement and rotation limits in "
        "all six directions"),
@@ -223,7 +236,7 @@ TRIALS = _schema("trials", "One row per simulated grasp trial (MuJoCo): a hand m
        "hold was run", "m"),
     _f("rotation_deg", vec(6), "object rotation per hold direction; NaN when no hold was run", "deg"),
     _f("sim_seconds", pa.float32(), "simulated time of the trial", "s"),
-], ["variant", "method", "hand", "grasp_id"])
+], ["variant", "method", "seed", "hand", "grasp_id"])
 
 REJECTS = _schema("rejects", "Inputs that were not ingested, with the reason; everything else was.", [
     _f("stage", pa.string(), "stage that rejected the item"),

@@ -95,8 +95,33 @@ class GraspViews:
         return GraspViews(move(self.images), move(self.viewmats), move(self.Ks))
 
 
-def load_grasp_views(views: pa.Table, grasp_ids: list[str], size: int, base: Path) -> GraspViews:
-    """Each grasp's grasp views, resized to size x size (intrinsics scaled alike)."""
+def crop_box(mask: np.ndarray, margin: float) -> tuple[float, float, float]:  # [H, W] labels
+    """(x0, y0, side) in pixels of the square around everything mask labels (hand and object), widened by margin
+    of its side on every edge; the whole image when the mask is empty."""
+    ys, xs = np.nonzero(mask)
+    if len(xs) == 0:
+        return 0.0, 0.0, float(max(mask.shape))
+    side = max(xs.max() + 1 - xs.min(), ys.max() + 1 - ys.min()) * (1 + 2 * margin)
+    cx, cy = (xs.min() + xs.max() + 1) / 2, (ys.min() + ys.max() + 1) / 2
+    return float(cx - side / 2), float(cy - side / 2), float(side)
+
+
+def _cropped(path: Path, box: tuple[float, float, float], size: int) -> np.ndarray:
+    """The image's square box (white beyond its edges, as the renders' background) resized to size x size with
+    the same filter as a whole view, in [0, 1]."""
+    x0, y0, side = box
+    pad = int(np.ceil(side))
+    with Image.open(path) as img:
+        canvas = Image.new("RGB", (img.width + 2 * pad, img.height + 2 * pad), (255, 255, 255))
+        canvas.paste(img.convert("RGB"), (pad, pad))
+    out = canvas.resize((size, size), Image.BILINEAR, box=(x0 + pad, y0 + pad, x0 + pad + side, y0 + pad + side))
+    return np.asarray(out, np.float32) / 255
+
+
+def load_grasp_views(views: pa.Table, grasp_ids: list[str], size: int, base: Path,
+                     crop_margin: float | None = None) -> GraspViews:
+    """Each grasp's grasp views at size x size, intrinsics changed alike: the whole view resized, or with
+    crop_margin the square around hand and object (from the view's labels) widened by that margin."""
     out = GraspViews({}, {}, {})
     wanted = set(grasp_ids)
     by_grasp: dict[str, list[dict]] = {}
@@ -105,9 +130,16 @@ def load_grasp_views(views: pa.Table, grasp_ids: list[str], size: int, base: Pat
             by_grasp.setdefault(r["grasp_id"], []).append(r)
     for gid, rows in by_grasp.items():
         rows.sort(key=lambda r: r["view_id"])
-        scale = size / rows[0]["width"]
-        out.images[gid] = torch.as_tensor(np.stack([_image(base / r["image_path"], size) for r in rows]))
-        c2w, Ks = row_cameras(rows, scale)
+        if crop_margin is None:
+            boxes = [(0.0, 0.0, float(r["width"])) for r in rows]
+            images = [_image(base / r["image_path"], size) for r in rows]
+        else:
+            boxes = [crop_box(np.asarray(Image.open(base / r["mask_path"])), crop_margin) for r in rows]
+            images = [_cropped(base / r["image_path"], box, size) for r, box in zip(rows, boxes, strict=True)]
+        c2w, Ks = row_cameras(rows)
+        for K, (x0, y0, side) in zip(Ks, boxes, strict=True):
+            K[:2] = (K[:2] - np.array([[0, 0, x0], [0, 0, y0]])) * (size / side)
+        out.images[gid] = torch.as_tensor(np.stack(images))
         out.viewmats[gid] = torch.linalg.inv(torch.as_tensor(c2w, dtype=torch.float32))
         out.Ks[gid] = torch.as_tensor(Ks, dtype=torch.float32)
     return out

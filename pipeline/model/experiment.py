@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,6 +15,7 @@ from torch import Tensor
 from pipeline.core import tables
 from pipeline.core.rotations import matrix_to_axis_angle
 from pipeline.hand import HandAsset, HandLayer
+from pipeline.hand.frames import to_camera, to_object
 from pipeline.handsplat.model import from_splats
 from pipeline.model.backbone import BackboneChoice, build_backbone
 from pipeline.model.data import Examples, load_examples
@@ -21,7 +23,9 @@ from pipeline.model.head import HeadConfig
 from pipeline.model.metrics import (
     mean_joint_error_cm,
     nearest_neighbours,
+    procrustes_mje_cm,
     project_to_rotation,
+    root_aligned_mje_cm,
     rotation_error_deg,
     translation_error_cm,
 )
@@ -29,37 +33,46 @@ from pipeline.model.regressor import GraspRegressor, Prediction
 from pipeline.splat.gaussians import Gaussians
 from pipeline.splat.ply import read_ply
 
+FAMILY = re.compile(r"^([a-z]+)_\d{3}$")  # generated objects: <family>_<NNN>
+
 
 @dataclass(frozen=True)
 class Split:
-    """Example indices of the training, test and zero-shot sets."""
+    """Example indices of the training, validation, test and zero-shot sets."""
 
     train: list[int]
+    val: list[int]
     test: list[int]
     zeroshot: list[int]
 
 
 def split_examples(e: Examples, grasps: pa.Table, zeroshot_family: str) -> Split:
-    """Train/test by the objects' split; YCB objects, or else the named generated family, are zero-shot."""
+    """Train/val/test by the objects' split; YCB objects, or else the named generated family, are zero-shot."""
     split_of = {g["sequence_id"]: g["split"] for g in grasps.to_pylist()}
     source = [split_of[g] for g in e.grasp_ids]
     has_ycb = "zeroshot" in source
     zero = [i for i, s in enumerate(source) if s == "zeroshot" or
             (not has_ycb and zeroshot_family and e.object_ids[i].startswith(zeroshot_family + "_"))]
-    train = [i for i, s in enumerate(source) if s == "train" and i not in zero]
-    test = [i for i, s in enumerate(source) if s == "test" and i not in zero]
-    return Split(train, test, zero)
+    part = lambda name: [i for i, s in enumerate(source) if s == name and i not in zero]  # noqa: E731
+    return Split(part("train"), part("val"), part("test"), zero)
 
 
-def build_model(e: Examples, train: list[int], checkpoint: str | None, stride: int,
+def family_of(object_id: str) -> str:
+    """The shape family of a generated object (box_003 -> box); other objects are "other"."""
+    match = FAMILY.match(object_id)
+    return match[1] if match else "other"
+
+
+def build_model(e: Examples, train: list[int], backbone: str, checkpoint: str | None, stride: int,
                 head: HeadConfig = HeadConfig(), seed: int = 0, denoiser: str | None = None,
                 start: Prediction | None = None) -> tuple[GraspRegressor, BackboneChoice]:
-    """The regressor, initialised from seed, with translation statistics of the training examples; with
-    start (one grasp, e.g. mean_grasp's), its untrained head outputs that grasp's rotations."""
+    """The regressor with the backbone of kind backbone (pipeline.model.backbone), initialised from seed, with
+    translation statistics of the training examples; with start (one grasp, e.g. mean_grasp's), its untrained head
+    outputs that grasp's rotations."""
     torch.manual_seed(seed)
-    backbone, choice = build_backbone(checkpoint, stride, denoiser)
+    net, choice = build_backbone(backbone, checkpoint, stride, denoiser)
     t = e.transl[train]
-    model = GraspRegressor(backbone, head, t.mean(0), t.std(0).clamp_min(1e-4))
+    model = GraspRegressor(net, head, t.mean(0), t.std(0).clamp_min(1e-4))
     if start is not None:
         model.head.start_at(torch.cat([start.wrist_rot[:1], start.joint_rots[0]]))
     return model, choice
@@ -114,36 +127,57 @@ def retrieval(e: Examples, train: list[int], query: list[int], feats: Tensor, la
                       torch.zeros(len(query), 21, 2))
 
 
-def score_rows(method: str, variant: str, e: Examples, index: list[int], split: str, prediction: Prediction,
-               layer: HandLayer) -> list[dict]:
+@torch.no_grad()
+def nearest_grasp_errors(e: Examples, index: list[int], pred_joints: Tensor, pred_rot: Tensor,
+                         layer: HandLayer) -> tuple[Tensor, Tensor]:
+    """Per predicted grasp, the MJE (cm) and wrist-rotation error (deg) to the nearest ground-truth grasp of the
+    same object, each moved into the prediction's input camera: a plausible other grasp is not an error."""
+    mje, rre = torch.empty(len(index)), torch.empty(len(index))
+    for k, i in enumerate(index):
+        same = [j for j in range(len(e)) if e.object_ids[j] == e.object_ids[i]]
+        rot, transl = to_object(e.wrist_rot[same], e.transl[same], e.wrist_offset[same], e.cam_to_object[same])
+        rot, transl = to_camera(rot, transl, e.wrist_offset[same], e.cam_to_object[i].expand(len(same), 4, 4))
+        joints = layer(rot, e.hand_pose[same], e.betas[same], transl).joints21
+        mje[k] = mean_joint_error_cm(pred_joints[k].expand_as(joints), joints).min()
+        rre[k] = rotation_error_deg(pred_rot[k].expand_as(rot), rot).min()
+    return mje, rre
+
+
+def score_rows(method: str, variant: str, seed: int, e: Examples, index: list[int], split: str,
+               prediction: Prediction, layer: HandLayer) -> list[dict]:
     """predictions-table rows of one method on one set, with per-grasp errors."""
     with torch.no_grad():
         gt = layer(e.wrist_rot[index], e.hand_pose[index], e.betas[index], e.transl[index]).joints21
         pred = layer(prediction.wrist_rot, prediction.joint_rots, e.betas[index], prediction.transl).joints21
-    mje = mean_joint_error_cm(pred, gt)
-    rre = rotation_error_deg(prediction.wrist_rot, e.wrist_rot[index])
-    te = translation_error_cm(prediction.transl, e.transl[index])
+    errors = {"mje_cm": mean_joint_error_cm(pred, gt), "rre_deg": rotation_error_deg(prediction.wrist_rot,
+                                                                                      e.wrist_rot[index]),
+              "transl_cm": translation_error_cm(prediction.transl, e.transl[index]),
+              "root_mje_cm": root_aligned_mje_cm(pred, gt), "pa_mje_cm": procrustes_mje_cm(pred, gt)}
+    errors["nearest_mje_cm"], errors["nearest_rre_deg"] = nearest_grasp_errors(e, index, pred, prediction.wrist_rot,
+                                                                               layer)
     pose = (matrix_to_axis_angle(prediction.joint_rots).reshape(-1, 45) - layer.hands_mean).numpy()
     rows = []
     for k, i in enumerate(index):
-        rows.append({"method": method, "variant": variant, "grasp_id": e.grasp_ids[i], "object_id": e.object_ids[i],
-                     "split": split, "pred_global_orient": matrix_to_axis_angle(prediction.wrist_rot[k]).numpy(),
+        rows.append({"method": method, "variant": variant, "seed": seed, "grasp_id": e.grasp_ids[i],
+                     "object_id": e.object_ids[i], "family": family_of(e.object_ids[i]), "split": split,
+                     "pred_global_orient": matrix_to_axis_angle(prediction.wrist_rot[k]).numpy(),
                      "gt_global_orient": matrix_to_axis_angle(e.wrist_rot[i]).numpy(), "pred_hand_pose": pose[k],
                      "gt_hand_pose": e.hand_pose[i].numpy(), "pred_transl": prediction.transl[k].numpy(),
                      "gt_transl": e.transl[i].numpy(), "pred_joints": pred[k].reshape(-1).numpy(),
-                     "gt_joints": gt[k].reshape(-1).numpy(), "mje_cm": float(mje[k]), "rre_deg": float(rre[k]),
-                     "transl_cm": float(te[k])})
+                     "gt_joints": gt[k].reshape(-1).numpy(), **{name: float(v[k]) for name, v in errors.items()}})
     return rows
 
 
-def summary(rows: list[dict]) -> dict:
-    """Mean MJE, RRE and translation error per (method, split)."""
+ERRORS = ("mje_cm", "rre_deg", "transl_cm", "root_mje_cm", "pa_mje_cm", "nearest_mje_cm", "nearest_rre_deg")
+
+
+def summary(rows: list[dict], by: tuple[str, ...] = ("method", "split")) -> dict:
+    """Mean of every error (ERRORS) and the grasp count per group of rows (keys joined by '/')."""
     out: dict = {}
     for r in rows:
-        out.setdefault(f"{r['method']}/{r['split']}", []).append(r)
-    return {key: {"grasps": len(v), "mje_cm": float(np.mean([r["mje_cm"] for r in v])),
-                  "rre_deg": float(np.mean([r["rre_deg"] for r in v])),
-                  "transl_cm": float(np.mean([r["transl_cm"] for r in v]))} for key, v in sorted(out.items())}
+        out.setdefault("/".join(str(r[k]) for k in by), []).append(r)
+    return {key: {"grasps": len(v), **{name: float(np.mean([r[name] for r in v])) for name in ERRORS}}
+            for key, v in sorted(out.items())}
 
 
 def predictions_table(rows: list[dict]) -> pa.Table:

@@ -1,5 +1,6 @@
-"""The paper's evaluation metrics and the two baselines: the training-mean grasp and nearest-neighbour
-retrieval by backbone feature."""
+"""The paper's evaluation metrics (mean joint error, wrist rotation and translation errors), the alignments that
+separate where a hand is from how it is shaped (root-aligned and Procrustes-aligned MJE), and the helpers of the
+two baselines: the training-mean grasp and nearest-neighbour retrieval by backbone feature."""
 
 from __future__ import annotations
 
@@ -12,6 +13,24 @@ from torch import Tensor
 def mean_joint_error_cm(pred: Tensor, gt: Tensor) -> Tensor:  # [N, 21, 3] metres -> [N]
     """Mean Euclidean error over the 21 joints, in centimetres."""
     return (pred - gt).norm(dim=-1).mean(-1) * 100
+
+
+def root_aligned_mje_cm(pred: Tensor, gt: Tensor) -> Tensor:  # [N, 21, 3] metres -> [N]
+    """MJE after moving both hands' wrists (joint 0) to the origin: the hand's shape and orientation only."""
+    return mean_joint_error_cm(pred - pred[:, :1], gt - gt[:, :1])
+
+
+def procrustes_mje_cm(pred: Tensor, gt: Tensor) -> Tensor:  # [N, 21, 3] metres -> [N]
+    """MJE after the similarity (rotation, scale, translation) that best fits pred to gt (Umeyama): the articulation
+    only, as PA-MPJPE."""
+    p, g = pred.double() - pred.double().mean(1, keepdim=True), gt.double() - gt.double().mean(1, keepdim=True)
+    u, sv, vt = torch.linalg.svd(p.transpose(1, 2) @ g)  # [N, 3, 3]
+    d = torch.ones_like(sv)
+    d[:, -1] = torch.sign(torch.linalg.det(u @ vt))
+    rot = u @ torch.diag_embed(d) @ vt  # p @ rot fits g
+    scale = (sv * d).sum(-1) / (p ** 2).sum((1, 2)).clamp_min(1e-12)
+    aligned = scale[:, None, None] * p @ rot + gt.double().mean(1, keepdim=True)
+    return mean_joint_error_cm(aligned, gt.double()).to(pred.dtype)
 
 
 def rotation_error_deg(pred: Tensor, gt: Tensor) -> Tensor:  # [N, 3, 3] -> [N]

@@ -38,6 +38,20 @@ class GraspRegressor(nn.Module):
                           transl=out.transl_norm * self.transl_std + self.transl_mean, transl_norm=out.transl_norm,
                           joints2d=out.joints2d)
 
+    def learned_state(self) -> dict[str, Tensor]:
+        """The state dict without a frozen backbone's weights (those come from its checkpoint)."""
+        frozen = not any(p.requires_grad for p in self.backbone.parameters())
+        return {k: v for k, v in self.state_dict().items() if not (frozen and k.startswith("backbone."))}
+
+    def load_learned_state(self, state: dict[str, Tensor]) -> None:
+        """Load what learned_state saved; every learned key must be there (ValueError otherwise)."""
+        missing = sorted(set(self.learned_state()) - set(state))
+        unexpected = sorted(set(state) - set(self.state_dict()))
+        if missing or unexpected:
+            raise ValueError(f"the saved weights do not fit this model (missing {missing[:3]}, unexpected "
+                             f"{unexpected[:3]}): trained with another backbone or head?")
+        self.load_state_dict(state, strict=False)
+
     def forward(self, images: Tensor, features: bool = False) -> Prediction:  # [B, 3, S, S] in [0, 1]
         """The grasps of images, or of backbone features [B, h, w, C] already computed (features)."""
         return self.from_features(images if features else self.backbone(images))

@@ -27,6 +27,7 @@ class RunOutputs:
     simulate: dict
     curves: dict[str, dict[str, list[tuple[float, float]]]]  # variant -> loss term -> (step, value)
     rejects: dict[str, list[dict]] = field(default_factory=dict)  # stage -> rows
+    table1: dict = field(default_factory=dict)  # the compare stage's Table I with intervals
 
 
 def rows(path: Path) -> list[dict]:
@@ -35,12 +36,13 @@ def rows(path: Path) -> list[dict]:
 
 
 def curves(live_dir: Path) -> dict[str, list[tuple[float, float]]]:
-    """Every DVCLive TSV under live_dir/plots/metrics: term -> (step, value)."""
-    out = {}
-    for tsv in sorted((Path(live_dir) / "plots" / "metrics").rglob("*.tsv")):
+    """Every DVCLive TSV under live_dir/plots/metrics: its name there (seed-0/train/total) -> (step, value)."""
+    root, out = Path(live_dir) / "plots" / "metrics", {}
+    for tsv in sorted(root.rglob("*.tsv")):
         with tsv.open(newline="") as fh:
             reader = csv.DictReader(fh, delimiter="\t")
-            out[tsv.stem] = [(float(r["step"]), float(r[tsv.stem])) for r in reader]
+            out[tsv.relative_to(root).with_suffix("").as_posix()] = [(float(r["step"]), float(r[tsv.stem]))
+                                                                     for r in reader]
     return out
 
 
@@ -49,7 +51,7 @@ def _json(path: Path) -> dict:
 
 
 def load_run(dirs: dict[str, Path], variants: list[str], metrics_dir: Path, simulate_file: Path,
-             live_dir: Path) -> RunOutputs:
+             live_dir: Path, table1_file: Path | None = None) -> RunOutputs:
     """Read a run whose stage folders are dirs (tables, synth, renders, splats, hand, collision, predictions,
     trials)."""
     rejects = {name: rows(dirs[key] / "rejects.parquet") for name, key in
@@ -62,4 +64,5 @@ def load_run(dirs: dict[str, Path], variants: list[str], metrics_dir: Path, simu
         collision=rows(dirs["collision"] / "collision.parquet"), trials=rows(dirs["trials"] / "trials.parquet"),
         predictions={v: rows(dirs["predictions"] / f"{v}.parquet") for v in variants},
         metrics={v: m for v in variants if (m := _json(Path(metrics_dir) / f"{v}.json"))},
-        simulate=_json(simulate_file), curves={v: curves(Path(live_dir) / v) for v in variants}, rejects=rejects)
+        simulate=_json(simulate_file), curves={v: curves(Path(live_dir) / v) for v in variants}, rejects=rejects,
+        table1=_json(table1_file) if table1_file else {})

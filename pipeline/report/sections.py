@@ -78,25 +78,56 @@ def _mean(rows: list[dict], key: str) -> float:
     return float(np.mean(values)) if values else float("nan")
 
 
+def _series(terms: dict[str, list[tuple[float, float]]], prefix: str, suffix: str, by_seed: bool) -> list[dict]:
+    """Chart rows of every curve named prefix...suffix, labelled by its seed (by_seed) or its last name part."""
+    return [{"step": x, "value": v, "series": name.split("/")[0] if by_seed else name.rsplit("/", 1)[1]}
+            for name, points in sorted(terms.items()) if name.startswith(prefix) and name.endswith(suffix)
+            for x, v in points if np.isfinite(v)]
+
+
 def training_section(curves: dict[str, dict[str, list[tuple[float, float]]]]) -> str:
-    """One chart per variant with every logged loss term against the step (log scale)."""
+    """Per variant: the first seed's loss terms against the step (log scale), every seed's validation MJE and
+    L_img, and the gradient-norm share of each loss part."""
     out = []
     for variant, terms in sorted(curves.items()):
-        rows = [{"step": s, "value": v, "term": term} for term, points in sorted(terms.items())
-                for s, v in points if v > 0 and np.isfinite(v)]
-        if rows:
-            out.append(f"<figure>{charts.line_chart(rows, 'step', 'value', 'term', variant, log_y=True)}</figure>")
+        seeds = sorted({name.split("/")[0] for name in terms if name.startswith("seed-")})
+        if not seeds:
+            continue
+        losses = [r for r in _series(terms, f"{seeds[0]}/train/", "", False) if r["value"] > 0]
+        val = _series(terms, "seed-", "/val/mje_cm", True)
+        val_img = _series(terms, "seed-", "/val/img", True)
+        shares = _series(terms, f"{seeds[0]}/grad_share/", "", False)
+        parts = [charts.line_chart(losses, "step", "value", "series", f"{seeds[0]}: loss terms", log_y=True)]
+        parts += [charts.line_chart(val, "step", "value", "series", "validation MJE (cm), every seed")] if val else []
+        parts += [charts.line_chart(val_img, "step", "value", "series", "validation L_img, every seed")] \
+            if val_img else []
+        parts += [charts.line_chart(shares, "step", "value", "series", f"{seeds[0]}: gradient-norm share")] \
+            if shares else []
+        out.append(f"<h3>{text(variant)}</h3><figure>{''.join(parts)}</figure>")
     return "".join(out) or "<p>No training curves were logged.</p>"
 
 
-def _rate(simulate: dict, key: str, rule: str) -> float | None:
+def _rate(simulate: dict, key: str, rule: str) -> str | None:
+    """A rate with its Wilson interval and trial count, as the table shows it."""
     entry = simulate.get(key)
-    return None if entry is None else 100.0 * entry[f"{rule}_rate"]
+    if entry is None:
+        return None
+    return (f"{100 * entry[f'{rule}_rate']:.0f} [{100 * entry[f'{rule}_low']:.0f}, "
+            f"{100 * entry[f'{rule}_high']:.0f}] n={entry['trials']}")
+
+
+def _spread(result: dict, name: str) -> str | None:
+    """mean +- sd over seeds of one error, as the table shows it."""
+    if f"{name}_mean" not in result:
+        return None
+    sd = result[f"{name}_sd"]
+    return f"{result[f'{name}_mean']:.2f}" + ("" if not np.isfinite(sd) else f" ± {sd:.2f}")
 
 
 def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) -> list[list[object]]:
-    """Table I of this run: per variant and baseline (and ground truth), grasp accuracy under both rules
-    and both hands on the test split, MJE, RRE, translation error, zero-shot accuracy and inference (ms)."""
+    """Table I of this run: per variant and baseline (and ground truth), grasp accuracy under both rules and both
+    hands on the test split with Wilson intervals (pooled over seeds), MJE, RRE and translation error (mean and
+    sd over seeds), zero-shot accuracy and inference (ms)."""
     entries = [(f"{v} (model)", v, "model") for v in metrics]
     entries += [(f"{m} grasp (baseline)", baselines_from, m) for m in ("mean", "retrieval")
                 if baselines_from in metrics]
@@ -106,10 +137,10 @@ def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) 
         result = m["results"].get(f"{method}/test", {})
         rates = [_rate(simulate, f"{variant}/{method}/{hand}/test", rule) for hand in HANDS
                  for rule in ("contact", "hold")]
-        seconds = m.get("inference_s_per_image_median", {}).get("test") if method == "model" else None
-        rows.append([label, *rates, result.get("mje_cm"), result.get("rre_deg"), result.get("transl_cm"),
+        times = [v for k, v in m.get("inference_s_per_image_median", {}).items() if k.startswith("test/")]
+        rows.append([label, *rates, *(_spread(result, e) for e in ("mje_cm", "rre_deg", "transl_cm")),
                      _rate(simulate, f"{variant}/{method}/softhand/zeroshot", "contact"),
-                     None if seconds is None else 1000.0 * seconds])
+                     1000.0 * float(np.median(times)) if times and method == "model" else None])
     gt = [_rate(simulate, f"ground_truth/ground_truth/{hand}/test", rule) for hand in HANDS
           for rule in ("contact", "hold")]
     rows.append(["ground truth (ceiling)", *gt, 0.0, 0.0, 0.0,
@@ -117,8 +148,38 @@ def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) 
     return rows
 
 
-def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: str) -> str:
-    """This run's Table I next to the paper's, labelled as a different dataset and hand model."""
+def comparisons_section(table1: dict) -> str:
+    """Every comparison's sentence (its interval and whether it resolves the sign), and the McNemar tests."""
+    if not table1:
+        return "<p>No comparison table (run the compare stage).</p>"
+    lines = "".join(f"<li>{text(line)}</li>" for line in table1.get("sentences", []))
+    rows = [[name, hand, rule, t["pairs"], t["only_first"], t["only_second"], t["p_value"]]
+            for name, hands in sorted(table1.get("mcnemar", {}).items()) for hand, rules in sorted(hands.items())
+            for rule, t in sorted(rules.items())]
+    tests = table(["comparison", "hand", "rule", "paired trials", "only the first succeeds", "only the second",
+                   "exact McNemar p"], rows, digits=3)
+    return (f"<h3>Comparisons (test split, 95% intervals)</h3><ul>{lines}</ul>"
+            f"<h3>Paired simulated trials</h3>{tests}<p class=\"note\">A difference is called resolved only "
+            "when its interval excludes zero; with few test objects most are not.</p>")
+
+
+def family_section(metrics: dict[str, dict], variant: str) -> str:
+    """MJE and the ambiguity-aware errors per shape family, for the model and the baselines of variant."""
+    rows = [[key.replace("/", " / "), r["grasps"], r["mje_cm"], r["root_mje_cm"], r["pa_mje_cm"],
+             r["nearest_mje_cm"], r["nearest_rre_deg"]]
+            for key, r in sorted(metrics.get(variant, {}).get("per_family", {}).items())]
+    if not rows:
+        return ""
+    return ("<h3>Per shape family</h3>" + table(["method / split / family", "grasp rows", "MJE (cm)",
+                                                 "root-aligned MJE", "Procrustes MJE", "MJE to the nearest grasp",
+                                                 "RRE to the nearest grasp (deg)"], rows)
+            + "<p class=\"note\">Pooled over seeds. Root-aligned: both wrists at the origin; Procrustes: after the "
+              "best similarity; nearest: against the closest ground-truth grasp of the same object.</p>")
+
+
+def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: str, table1: dict | None = None) -> str:
+    """This run's Table I with its intervals and comparisons, next to the paper's, labelled as a different
+    dataset and hand model."""
     header = ["method", "SoftHand-like: contact rule %", "SoftHand-like: hold rule %", "MANO-capsule: contact rule %",
               "MANO-capsule: hold rule %", "MJE (cm)", "RRE (deg)", "translation (cm)",
               "zero-shot: SoftHand-like contact %", "inference (ms/image)"]
@@ -127,9 +188,11 @@ def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: st
                    "time (s)"], [list(r) for r in PAPER_TABLE_I])
     return (f"<h3>This run (test split; MuJoCo)</h3>{ours}<p class=\"note\">Grasp accuracy under the paper's rule "
             "(at least two fingers touch) and the stricter hold rule (six pulls, under 2 cm and 15 degrees), with "
-            "the SoftHand-like and the MANO-capsule hands. The zero-shot set is the held-out shape family (or YCB). "
+            "the SoftHand-like and the MANO-capsule hands: % [Wilson 95% interval] over n trials pooled over seeds. "
+            "Errors: mean &plusmn; sd over seeds. The zero-shot set is the held-out shape family (or YCB). "
             "Inference time is the median per image on this run's device.</p>"
-            f"<h3>The paper's Table I (published numbers)</h3>{paper}<p class=\"note\">A different dataset (5,849 "
+            + comparisons_section(table1 or {}) + family_section(metrics, baselines_from)
+            + f"<h3>The paper's Table I (published numbers)</h3>{paper}<p class=\"note\">A different dataset (5,849 "
             "GraspXL objects, 512-pixel images, DINOv2), simulator (IsaacGym) and hand (the QB SoftHand): these "
             "numbers are a reference, not comparable with this run's.</p>")
 

@@ -33,6 +33,7 @@ class GraspToTest:
 
     variant: str
     method: str
+    seed: int  # training seed of a model's prediction (-1 for the dataset's grasps)
     grasp_id: str
     object_id: str
     split: str
@@ -46,27 +47,31 @@ def ground_truth(grasps: pa.Table, splits: dict[str, str] | None = None) -> list
     """Every grasp of the dataset, as the sanity ceiling; splits (grasp id -> split) relabels grasps, e.g. as the
     evaluation's test and zero-shot sets."""
     splits = splits or {}
-    return [GraspToTest("ground_truth", "ground_truth", g["sequence_id"], g["object_id"],
+    return [GraspToTest("ground_truth", "ground_truth", -1, g["sequence_id"], g["object_id"],
                         splits.get(g["sequence_id"], g["split"]),
                         *(np.asarray(g[k], np.float64) for k in ("hand_rot", "hand_pose", "betas", "hand_trans")))
             for g in grasps.to_pylist()]
 
 
-def from_predictions(predictions: pa.Table, grasps: pa.Table, views: pa.Table, methods: tuple[str, ...]
-                     ) -> list[GraspToTest]:
-    """Predictions of methods (camera frame) moved into the object's frame through each grasp's input camera."""
+def from_predictions(predictions: pa.Table, grasps: pa.Table, views: pa.Table, methods: tuple[str, ...],
+                     first_seed_only: bool = False) -> list[GraspToTest]:
+    """Predictions of methods (camera frame; of every seed, or of the lowest only) moved into the object's frame
+    through each grasp's input camera."""
     by_id = {g["sequence_id"]: g for g in grasps.to_pylist()}
     cams = {r["grasp_id"]: r["camera_to_world"] for r in views.to_pylist() if r["kind"] == "input"}
     rows = [r for r in predictions.to_pylist() if r["method"] in methods and r["grasp_id"] in cams]
     if not rows:
         return []
+    if first_seed_only:
+        first = min(r["seed"] for r in rows)
+        rows = [r for r in rows if r["seed"] == first]
     f = lambda key, src: torch.as_tensor(np.asarray([s[key] for s in src], np.float64))  # noqa: E731
     gts = [by_id[r["grasp_id"]] for r in rows]
     offset = f("wrist", gts) - f("hand_trans", gts)
     c2o = torch.as_tensor(np.asarray([cams[r["grasp_id"]] for r in rows], np.float64)).reshape(-1, 4, 4)
     rot, trans = to_object(axis_angle_to_matrix(f("pred_global_orient", rows)), f("pred_transl", rows), offset, c2o)
     rotvec = matrix_to_axis_angle(rot).numpy()
-    return [GraspToTest(r["variant"], r["method"], r["grasp_id"], r["object_id"], r["split"], rotvec[k],
+    return [GraspToTest(r["variant"], r["method"], r["seed"], r["grasp_id"], r["object_id"], r["split"], rotvec[k],
                         np.asarray(r["pred_hand_pose"], np.float64), np.asarray(g["betas"], np.float64),
                         trans[k].numpy()) for k, (r, g) in enumerate(zip(rows, gts, strict=True))]
 

@@ -5,11 +5,16 @@ then release it and hold against a force along +-x, +-y, +-z (the stricter rule)
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
+
+log = logging.getLogger("grasplat.sim")
+# MuJoCo's warnings go to the log instead of a MUJOCO_LOG.TXT in the working folder; data.warning still counts them
+mujoco.set_mju_user_warning(lambda message: log.warning("MuJoCo: %s", message))
 
 FINGER_NAMES = ("thumb", "index", "middle", "ring", "pinky")
 DIRECTIONS = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], np.float64)

@@ -37,7 +37,7 @@ class TrialCheck:
         parts, depth = decompose(mesh, self.collision, self.cache).parts, MeshDepth(mesh)
 
         def check(t: Try) -> str | None:
-            g = GraspToTest("synthesis", "synthesis", obj.object_id, obj.object_id, "", np.asarray(t.grasp.rot),
+            g = GraspToTest("synthesis", "synthesis", -1, obj.object_id, obj.object_id, "", np.asarray(t.grasp.rot),
                             np.asarray(t.grasp.pose) - self.asset.hands_mean, np.zeros(10), np.asarray(t.grasp.trans))
             r = runner.trial(g, parts, depth)
             ok = r.hold_success if self.rule == "hold" else r.contact_success

@@ -42,6 +42,12 @@ def photometric_loss(render: Tensor, target: Tensor) -> Tensor:  # [B, H, W, 3] 
     return (1 - SSIM_WEIGHT) * l1 + SSIM_WEIGHT * (1 - ssim(render, target).mean())
 
 
+def photometric_loss_per_image(render: Tensor, target: Tensor) -> Tensor:  # [B, H, W, 3] -> [B]
+    """0.8 L1 + 0.2 (1 - SSIM) of each image."""
+    l1 = (render - target).abs().mean(dim=(1, 2, 3))
+    return (1 - SSIM_WEIGHT) * l1 + SSIM_WEIGHT * (1 - ssim(render, target))
+
+
 def psnr(render: Tensor, target: Tensor) -> Tensor:  # [B, H, W, 3] in [0, 1] -> [B] dB
     """Peak signal-to-noise ratio per image."""
     mse = ((render - target) ** 2).mean(dim=(1, 2, 3))

@@ -53,7 +53,8 @@ def _object_row(object_id: str, info: meshes.MeshInfo, source: str, size_class: 
             "textured": info.textured, "base_color": info.base_color, "mesh_sha256": info.sha256}
 
 
-def read_graspxl_objects(root: Path, test_fraction: float, base: Path, rejects: Rejects) -> list[dict]:
+def read_graspxl_objects(root: Path, test_fraction: float, val_fraction: float, base: Path,
+                         rejects: Rejects) -> list[dict]:
     """Object rows of a GraspXL-layout root (meshes already in metres and centred)."""
     entries, problems = graspxl.find_objects(root)
     for item, path, reason in problems:
@@ -66,8 +67,8 @@ def read_graspxl_objects(root: Path, test_fraction: float, base: Path, rejects: 
         except meshes.MeshError as exc:
             rejects.add("object", e.object_id, display_path(e.mesh_path, base), str(exc))
             continue
-        rows.append(_object_row(e.object_id, info, source, e.size_class, split_for(e.object_id, test_fraction),
-                                1.0, np.zeros(3), base, e.mesh_path))
+        split = split_for(e.object_id, test_fraction, val_fraction)
+        rows.append(_object_row(e.object_id, info, source, e.size_class, split, 1.0, np.zeros(3), base, e.mesh_path))
     return rows
 
 
@@ -161,15 +162,16 @@ def read_sequences(root: Path, objects: dict[str, tuple[str, float]], convention
 
 
 def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, ycb_units: str, hand: HandAsset,
-           lift_threshold: float, test_fraction: float, base: Path) -> IngestResult:
-    """Read every input, reject what is broken with a reason, and build the four tables."""
+           lift_threshold: float, test_fraction: float, base: Path, val_fraction: float = 0.0) -> IngestResult:
+    """Read every input, reject what is broken with a reason, and build the four tables (val_fraction of the
+    objects not in the test split go to the validation split)."""
     if convention not in graspxl.CONVENTIONS:
         raise ValueError(f"graspxl convention must be one of {graspxl.CONVENTIONS}, not {convention!r}")
     for name, root in (("GraspXL", graspxl_root), ("YCB", ycb_root)):
         if root and not Path(root).is_dir():
             raise FileNotFoundError(f"{name} root is not a folder: {root}")
     rejects = Rejects("ingest")
-    rows = read_graspxl_objects(graspxl_root, test_fraction, base, rejects) if graspxl_root else []
+    rows = read_graspxl_objects(graspxl_root, test_fraction, val_fraction, base, rejects) if graspxl_root else []
     for row in read_ycb_objects(ycb_root, ycb_units, base, rejects) if ycb_root else []:
         if any(r["object_id"] == row["object_id"] for r in rows):
             rejects.add("object", row["object_id"], row["mesh_path"], "duplicate object id")

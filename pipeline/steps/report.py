@@ -23,11 +23,11 @@ RENDER_ERRORS = (RuntimeError, ImportError, OSError, PlyError, mujoco.FatalError
 
 
 def _grasps(run: RunOutputs, variant: str) -> tuple[dict[str, GraspToTest], dict[str, GraspToTest]]:
-    """Ground-truth grasps and the variant model's predictions (object frame), by grasp id."""
+    """Ground-truth grasps and the variant model's predictions of its first seed (object frame), by grasp id."""
     grasps, views = pa.Table.from_pylist(run.grasps), pa.Table.from_pylist(run.views)
     truth = {g.grasp_id: g for g in ground_truth(grasps)} if run.grasps else {}
     rows = run.predictions.get(variant, [])
-    predicted = from_predictions(pa.Table.from_pylist(rows), grasps, views, ("model",)) if rows else []
+    predicted = from_predictions(pa.Table.from_pylist(rows), grasps, views, ("model",), True) if rows else []
     return truth, {g.grasp_id: g for g in predicted}
 
 
@@ -121,7 +121,8 @@ def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: l
         ("gallery", "Gallery", (f"<p class=\"note\">{page.text(note)}</p>" if note else "") + figures),
         ("hand", "Hand model", sections.hand_section(run.hand_fit, run.grasp_check, hand_images)),
         ("training", "Training curves", sections.training_section(run.curves)),
-        ("results", "Results (Table I)", sections.results_section(run.metrics, run.simulate, baselines_from)),
+        ("results", "Results (Table I)", sections.results_section(run.metrics, run.simulate, baselines_from,
+                                                                   run.table1)),
         ("simulation", "Simulation", sections.simulation_section(run.trials, shots) + shot_note),
     ])
 

@@ -9,6 +9,7 @@ import pyarrow as pa
 
 from pipeline.core import meshes, tables
 from pipeline.core.executor import map_ordered
+from pipeline.core.stats import wilson
 from pipeline.hand.asset import HandAsset
 from pipeline.sim.runner import HANDS, GraspToTest, MeshDepth, TrialRunner, load_parts, scene_xml
 from pipeline.sim.scene import Physics
@@ -18,7 +19,8 @@ from pipeline.sim.trial import DIRECTIONS, FINGER_NAMES, Protocol, TrialResult
 def trial_row(g: GraspToTest, hand: str, r: TrialResult) -> dict:
     """A trials-table row."""
     nan6 = [float("nan")] * len(DIRECTIONS)
-    return {"variant": g.variant, "method": g.method, "hand": hand, "grasp_id": g.grasp_id, "object_id": g.object_id,
+    return {"variant": g.variant, "method": g.method, "seed": g.seed, "hand": hand, "grasp_id": g.grasp_id,
+            "object_id": g.object_id,
             "split": g.split, "contact_success": r.contact_success, "hold_success": r.hold_success,
             "failure": r.failure, "fingers_touching": sum(r.contacts.get(f, False) for f in FINGER_NAMES),
             **{f"touch_{f}": bool(r.contacts.get(f, False)) for f in FINGER_NAMES},
@@ -62,13 +64,19 @@ def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], a
 
 
 def accuracy(trials: pa.Table) -> dict:
-    """Grasp accuracy under both rules per method (variant/method), hand and split (and over all splits)."""
+    """Grasp accuracy under both rules per method (variant/method), hand and split (and over all splits), pooled
+    over seeds, with Wilson 95% intervals."""
     out: dict = {}
     for r in trials.to_pylist():
         for split in (r["split"], "all"):
             out.setdefault(f"{r['variant']}/{r['method']}/{r['hand']}/{split}", []).append(r)
-    return {key: {"trials": len(rows), "contact_rate": sum(r["contact_success"] for r in rows) / len(rows),
-                  "hold_rate": sum(r["hold_success"] for r in rows) / len(rows)} for key, rows in sorted(out.items())}
+    result = {}
+    for key, rows in sorted(out.items()):
+        contact, hold = (wilson(sum(r[k] for r in rows), len(rows)) for k in ("contact_success", "hold_success"))
+        result[key] = {"trials": len(rows), "seeds": len({r["seed"] for r in rows}),
+                       "contact_rate": contact.estimate, "contact_low": contact.low, "contact_high": contact.high,
+                       "hold_rate": hold.estimate, "hold_low": hold.low, "hold_high": hold.high}
+    return result
 
 
 def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table, collision: pa.Table,
@@ -78,7 +86,9 @@ def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table,
     runner = TrialRunner(asset, physics, protocol)
     parts = {r["object_id"]: r for r in collision.to_pylist()}
     rows = {r["object_id"]: r for r in objects.to_pylist()}
-    by_key = {f"{g.variant}/{g.method}/{g.grasp_id}": g for g in tests}
+    by_key = {}
+    for g in tests:  # a model's first seed
+        by_key.setdefault(f"{g.variant}/{g.method}/{g.grasp_id}", g)
     out = []
     for key in wanted:
         g = by_key.get(key) or by_key.get(f"ground_truth/ground_truth/{key}")

@@ -6,7 +6,8 @@ from tests.stages.test_ingest_stage import run_stage
 def test_render_runs_alone_with_overrides(tmp_path):
     emb, tables, out = tmp_path / "emb", tmp_path / "tables", tmp_path / "renders"
     steps = [("synthesize", f"synthesize.out_dir={emb}", f"synthesize.report_dir={tmp_path / 'rep'}",
-              "synthesize.num_objects=2", "synthesize.attempts=1", "synthesize.texture_size=16"),
+              "synthesize.num_objects=2", "synthesize.attempts=1", "synthesize.texture_size=16",
+              "synthesize.simulated_check=none"),
              ("ingest", f"ingest.graspxl_root={emb}", f"ingest.out_dir={tables}"),
              ("render", f"render.tables_dir={tables}", f"render.out_dir={out}", "render.size=3.2e1",
               "render.fov_deg=4e1",

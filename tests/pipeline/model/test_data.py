@@ -1,30 +1,10 @@
+import numpy as np
+import pyarrow as pa
 import torch
+from PIL import Image
 
-from pipeline.core.rotations import axis_angle_to_matrix
-from pipeline.hand import HandLayer
-from pipeline.hand.frames import to_camera, to_object
-from pipeline.model.data import project
-
-
-def test_camera_frame_hand_is_the_object_frame_hand_seen_by_the_camera(open_hand):
-    layer = HandLayer(open_hand)
-    g = torch.Generator().manual_seed(0)
-    rot = axis_angle_to_matrix(torch.randn(3, 3, generator=g))
-    pose, betas = 0.3 * torch.randn(3, 45, generator=g), torch.randn(3, 10, generator=g)
-    transl = 0.1 * torch.randn(3, 3, generator=g)
-    c2o = torch.eye(4).repeat(3, 1, 1)
-    c2o[:, :3, :3] = axis_angle_to_matrix(torch.randn(3, 3, generator=g))
-    c2o[:, :3, 3] = torch.randn(3, 3, generator=g)
-    offset = layer(rot, pose, betas).joints[:, 0] - (rot @ torch.zeros(3, 3, 1))[..., 0]  # J0 (no rotation moves it)
-    in_object = layer(rot, pose, betas, transl).vertices
-    rc, tc = to_camera(rot, transl, offset, c2o)
-    in_camera = layer(rc, pose, betas, tc).vertices
-    w2c = torch.linalg.inv(c2o)
-    expected = torch.einsum("nij,nvj->nvi", w2c[:, :3, :3], in_object) + w2c[:, None, :3, 3]
-    torch.testing.assert_close(in_camera, expected, atol=1e-5, rtol=0)
-    back_rot, back_transl = to_object(rc, tc, offset, c2o)
-    torch.testing.assert_close(back_rot, rot, atol=1e-5, rtol=0)
-    torch.testing.assert_close(back_transl, transl, atol=1e-5, rtol=0)
+from pipeline.core import tables
+from pipeline.model.data import crop_box, load_grasp_views, project
 
 
 def test_projection_with_intrinsics_over_the_image_size():
@@ -32,3 +12,31 @@ def test_projection_with_intrinsics_over_the_image_size():
     points = torch.tensor([[[0.0, 0.0, 2.0], [0.2, -0.4, 0.5], [1.0, 1.0, 3.0]]])
     expected = torch.tensor([[[0.5, 0.5], [0.5 + 1.5 * 0.4, 0.5 - 1.5 * 0.8], [1.0, 1.0]]])
     torch.testing.assert_close(project(points, K), expected)
+
+
+def _one_view(tmp_path, box=(40, 20, 56, 44)) -> pa.Table:
+    """A 64 x 64 grasp view: white, a red box where the labels mark hand and object, camera at the origin."""
+    x0, y0, x1, y1 = box
+    image, mask = np.full((64, 64, 3), 255, np.uint8), np.zeros((64, 64), np.uint8)
+    image[y0:y1, x0:x1] = (255, 0, 0)
+    mask[y0:y1, x0:x1] = 2
+    Image.fromarray(image).save(tmp_path / "v_rgb.png")
+    Image.fromarray(mask).save(tmp_path / "v_mask.png")
+    row = {"view_id": "v", "kind": "grasp", "object_id": "o", "grasp_id": "g", "pose_id": None, "split": "train",
+           "image_path": "v_rgb.png", "depth_path": "v_depth.png", "mask_path": "v_mask.png", "width": 64,
+           "height": 64, "intrinsics": [80.0, 80.0, 32.0, 32.0], "camera_to_world": np.eye(4).reshape(16)}
+    return tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, [row]))
+
+
+def test_a_cropped_view_keeps_its_camera_consistent_with_its_pixels(tmp_path):
+    views = _one_view(tmp_path)
+    assert crop_box(np.asarray(Image.open(tmp_path / "v_mask.png")), 0.0) == (36.0, 20.0, 24.0)  # 16 x 24 box
+    whole = load_grasp_views(views, ["g"], 32, tmp_path)
+    crop = load_grasp_views(views, ["g"], 32, tmp_path, crop_margin=0.25)
+    point = torch.tensor([[[48.0 - 32, 32.0 - 32, 80.0]]]) / 80  # seen at the box's centre, pixel (48, 32)
+    for v, expected in ((whole, (24.0, 16.0)), (crop, (16.0, 16.0))):
+        uvw = v.Ks["g"][0] @ point[0, 0]
+        np.testing.assert_allclose((uvw[:2] / uvw[2]).numpy(), expected, atol=1e-5)
+    red = crop.images["g"][0, :, :, 0] - crop.images["g"][0, :, :, 1]
+    assert red[16, 16] > 0.9 and red[1, 1] < 0.1 and red.sum() > 3 * (whole.images["g"][0, :, :, 0]
+                                                                      - whole.images["g"][0, :, :, 1]).sum()

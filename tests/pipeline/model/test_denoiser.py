@@ -64,7 +64,7 @@ def test_bad_denoiser_files_are_refused(tmp_path):
     with pytest.raises(CheckpointError, match="not a DVT denoiser"):
         load_denoiser(tmp_path / "other.pth")
     with pytest.raises(CheckpointError, match="needs a DINOv2 checkpoint"):
-        build_backbone(None, 7, tmp_path / "other.pth")
+        build_backbone("pretrained", None, 7, tmp_path / "other.pth")
 
 
 def test_the_frozen_backbone_denoises_its_dinov2_features(tmp_path):
@@ -74,11 +74,11 @@ def test_the_frozen_backbone_denoises_its_dinov2_features(tmp_path):
     torch.save(vit.state_dict(), tmp_path / "dinov2.pth")
     dvt = _random(Denoiser(384, (4, 4)))
     torch.save(_dvt_state(dvt, wrapped=False), tmp_path / "dvt.pth")
-    backbone, choice = build_backbone(tmp_path / "dinov2.pth", 14, tmp_path / "dvt.pth")
+    backbone, choice = build_backbone("pretrained", tmp_path / "dinov2.pth", 14, tmp_path / "dvt.pth")
     images = torch.rand(1, 3, 56, 56)
     expected = dvt(vit((images - backbone.mean) / backbone.std))
     torch.testing.assert_close(backbone(images), expected)
     assert "DVT denoiser" in choice.description
     torch.save(_dvt_state(_random(Denoiser(128, (4, 4))), wrapped=False), tmp_path / "narrow.pth")
     with pytest.raises(CheckpointError, match="width 128, not 384"):
-        build_backbone(tmp_path / "dinov2.pth", 14, tmp_path / "narrow.pth")
+        build_backbone("pretrained", tmp_path / "dinov2.pth", 14, tmp_path / "narrow.pth")

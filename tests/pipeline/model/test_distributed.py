@@ -34,8 +34,8 @@ def _rank(rank: int, port: int, folder: str) -> None:
     e = _examples()
     model, feats = _frozen_features(e)
     s = TrainSettings(epochs=2, batch_size=4, photometric=False)
-    history = train(model, e, feats, None, None, {}, HandLayer(load_hand(None)), s, Path(folder) / f"ckpt{rank}.pt",
-                    cached=True, world=world)
+    history, _ = train(model, e, feats, None, HandLayer(load_hand(None)), s, Path(folder) / f"ckpt{rank}.pt",
+                       cached=True, world=world)
     if world.is_main:
         torch.save(model.state_dict(), f"{folder}/ddp.pt")
         Path(folder, "history.json").write_text(json.dumps(history))
@@ -52,10 +52,11 @@ def test_two_gloo_ranks_train_like_one_process_with_their_batches_together(tmp_p
     mp.spawn(_rank, args=(_free_port(), str(tmp_path)), nprocs=2, join=True)
     e = _examples()
     model, feats = _frozen_features(e)
-    history = train(model, e, feats, None, None, {}, HandLayer(open_hand),
-                    TrainSettings(epochs=2, batch_size=8, photometric=False), tmp_path / "single.pt", cached=True)
+    history, _ = train(model, e, feats, None, HandLayer(open_hand),
+                       TrainSettings(epochs=2, batch_size=8, photometric=False), tmp_path / "single.pt", cached=True)
     for ours, theirs in zip(json.loads((tmp_path / "history.json").read_text()), history, strict=True):
-        assert ours.keys() == theirs.keys() and all(abs(ours[k] - theirs[k]) <= 1e-4 * abs(theirs[k]) for k in ours)
+        assert ours.keys() == theirs.keys()  # gradient shares are measured on rank 0's own first batch
+        assert all(abs(ours[k] - theirs[k]) <= 1e-4 * abs(theirs[k]) for k in ours if not k.startswith("grad_share/"))
     ddp = torch.load(tmp_path / "ddp.pt", weights_only=True)
     for name, value in model.state_dict().items():  # Adam turns rounding-level gradient differences into
         torch.testing.assert_close(ddp[name], value, rtol=0, atol=3e-4)  # up to lr-sized steps on tiny gradients

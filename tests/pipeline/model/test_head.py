@@ -3,7 +3,7 @@ import math
 import torch
 
 from pipeline.core.rotations import axis_angle_to_matrix, matrix_to_rotation_6d, rotation_6d_to_matrix
-from pipeline.model.backbone import SmallBackbone, build_backbone
+from pipeline.model.backbone import SmallBackbone
 from pipeline.model.head import GraspHead, positional_encoding_2d, soft_argmax
 from pipeline.model.losses import WEIGHTS, ManoTerms, alpha_schedule, mano_losses
 
@@ -42,12 +42,6 @@ def test_head_shapes_gradients_and_identity_start():
     (out.wrist_6d.sum() + out.joints_6d.sum() + out.transl_norm.sum() + out.joints2d.sum()).backward()
     for p in [*head.parameters(), *backbone.parameters()]:
         assert p.grad is not None and torch.isfinite(p.grad).all()
-
-
-def test_backbone_choice_without_a_checkpoint_is_the_small_cnn():
-    model, choice = build_backbone(None, stride=7)
-    assert isinstance(model, SmallBackbone) and choice.kind == "small" and not choice.frozen
-    assert model(torch.rand(1, 3, 128, 128)).shape == (1, 16, 16, 64)
 
 
 def test_mano_loss_terms_weights_and_alpha_endpoints():

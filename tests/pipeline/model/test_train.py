@@ -7,7 +7,7 @@ from pipeline.hand import HandLayer
 from pipeline.model.data import Examples
 from pipeline.model.experiment import build_model
 from pipeline.model.head import HeadConfig
-from pipeline.model.train import TrainSettings, train
+from pipeline.model.train import TrainSettings, Validation, train, validate
 
 
 def _examples(n: int = 12) -> Examples:
@@ -38,36 +38,48 @@ class _Interrupt:
 
 def _model(e):
     torch.manual_seed(3)
-    return build_model(e, list(range(len(e))), None, 14, HeadConfig(d_model=32, mlp_hidden=64))
+    return build_model(e, list(range(len(e))), "small", None, 14, HeadConfig(d_model=32, mlp_hidden=64))
 
 
 def test_a_tiny_training_run_lowers_the_loss(tmp_path, open_hand):
     e = _examples()
     model, choice = _model(e)
-    history = train(model, e, e.images, None, None, {}, HandLayer(open_hand),
-                    TrainSettings(epochs=6, batch_size=4, photometric=False), tmp_path / "ckpt.pt")
-    assert history[-1]["mano"] < history[0]["mano"] and not choice.frozen
+    history, kept = train(model, e, e.images, None, HandLayer(open_hand),
+                          TrainSettings(epochs=6, batch_size=4, photometric=False), tmp_path / "ckpt.pt")
+    assert history[-1]["mano"] < history[0]["mano"] and not choice.frozen and kept == 5  # no validation: the last
+
+
+def test_the_kept_epoch_is_the_one_with_the_lowest_validation_error(tmp_path, open_hand):
+    e, layer = _examples(16), HandLayer(open_hand)
+    train_e, val_e = e.subset(list(range(12))), e.subset(list(range(12, 16)))
+    val = Validation(val_e, val_e.images, None)
+    model = _model(train_e)[0]
+    s = TrainSettings(epochs=6, batch_size=4, photometric=False)
+    history, kept = train(model, train_e, train_e.images, None, layer, s, tmp_path / "ckpt.pt", val=val)
+    errors = [h["val/mje_cm"] for h in history]
+    assert kept == errors.index(min(errors)) and all(0 <= h["grad_share/mano"] <= 1 for h in history)
+    assert validate(model, val, None, layer, s, False)["val/mje_cm"] == min(errors)  # the kept epoch's weights
 
 
 def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path, open_hand):
     e, layer = _examples(), HandLayer(open_hand)
     s = TrainSettings(epochs=4, batch_size=4, photometric=False)
-    whole = train(_model(e)[0], e, e.images, None, None, {}, layer, s, tmp_path / "a.pt")
+    whole = train(_model(e)[0], e, e.images, None, layer, s, tmp_path / "a.pt")[0]
     try:
-        train(_model(e)[0], e, e.images, None, None, {}, layer, s, tmp_path / "b.pt", live=_Interrupt(after=7))
+        train(_model(e)[0], e, e.images, None, layer, s, tmp_path / "b.pt", live=_Interrupt(after=7))
     except KeyboardInterrupt:
         pass
-    resumed = train(_model(e)[0], e, e.images, None, None, {}, layer, s, tmp_path / "b.pt")
+    resumed = train(_model(e)[0], e, e.images, None, layer, s, tmp_path / "b.pt")[0]
     assert [round(h["total"], 5) for h in resumed] == [round(h["total"], 5) for h in whole]
     other = dataclasses.replace(s, epochs=2)  # other settings: the checkpoint is not reused
-    assert len(train(_model(e)[0], e, e.images, None, None, {}, layer, other, tmp_path / "b.pt")) == 2
+    assert len(train(_model(e)[0], e, e.images, None, layer, other, tmp_path / "b.pt")[0]) == 2
     moved = dataclasses.replace(e, transl=e.transl + 0.01)  # other data: not reused either
-    assert train(_model(e)[0], moved, e.images, None, None, {}, layer, other, tmp_path / "b.pt")[0]["epoch"] == 0
+    assert train(_model(e)[0], moved, e.images, None, layer, other, tmp_path / "b.pt")[0][0]["epoch"] == 0
 
 
 def test_translation_is_de_normalised_with_training_statistics():
     e = _examples()
-    model, _ = build_model(e, list(range(6)), None, 14, HeadConfig(d_model=32, mlp_hidden=64))
+    model, _ = build_model(e, list(range(6)), "small", None, 14, HeadConfig(d_model=32, mlp_hidden=64))
     torch.testing.assert_close(model.transl_mean, e.transl[:6].mean(0))
     with torch.no_grad():
         p = model(e.images[:2])

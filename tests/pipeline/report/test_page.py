@@ -30,17 +30,29 @@ def test_charts_are_inline_svg_and_the_dvc_template_carries_vega_itself():
 
 
 def test_results_rows_put_each_variant_and_baseline_beside_the_ground_truth():
-    metrics = {"full": {"results": {"model/test": {"mje_cm": 4.0, "rre_deg": 40.0, "transl_cm": 5.0},
-                                    "mean/test": {"mje_cm": 5.0, "rre_deg": 50.0, "transl_cm": 6.0}},
-                        "inference_s_per_image_median": {"test": 0.01}}}
-    rate = {"contact_rate": 0.5, "hold_rate": 0.25, "trials": 4}
+    spread = lambda m, r, t: {"mje_cm_mean": m, "mje_cm_sd": 0.5, "rre_deg_mean": r, "rre_deg_sd": float("nan"),  # noqa
+                              "transl_cm_mean": t, "transl_cm_sd": 0.25}
+    metrics = {"full": {"results": {"model/test": spread(4.0, 40.0, 5.0), "mean/test": spread(5.0, 50.0, 6.0)},
+                        "inference_s_per_image_median": {"test/seed-0": 0.01, "test/seed-1": 0.03}}}
+    rate = {"contact_rate": 0.5, "contact_low": 0.15, "contact_high": 0.85, "hold_rate": 0.25, "hold_low": 0.05,
+            "hold_high": 0.7, "trials": 4}
     simulate = {f"{m}/{h}/test": rate for m in ("full/model", "full/mean", "ground_truth/ground_truth")
                 for h in sections.HANDS}
     rows = sections.results_rows(metrics, simulate, "full")
     assert [r[0] for r in rows] == ["full (model)", "mean grasp (baseline)", "retrieval grasp (baseline)",
                                     "ground truth (ceiling)"]
-    assert rows[0][1:5] == [50.0, 25.0, 50.0, 25.0] and rows[0][5:8] == [4.0, 40.0, 5.0] and rows[0][9] == 10.0
+    assert rows[0][1:3] == ["50 [15, 85] n=4", "25 [5, 70] n=4"]
+    assert rows[0][5:8] == ["4.00 ± 0.50", "40.00", "5.00 ± 0.25"] and rows[0][9] == 20.0
     assert rows[2][1] is None and rows[2][5] is None  # no retrieval results given
+
+
+def test_the_comparisons_say_which_differences_are_resolved():
+    table1 = {"sentences": ["full minus mean (object bootstrap), mje_cm: -0.50 cm [-0.90, -0.10], n=5: resolved: "
+                            "lower"], "mcnemar": {"full_vs_mean": {"softhand": {"hold": {
+                                "pairs": 10, "only_first": 4, "only_second": 0, "p_value": 0.125}}}}}
+    html = sections.comparisons_section(table1)
+    assert "resolved: lower" in html and "0.125" in html and "paired trials" in html
+    assert "run the compare stage" in sections.comparisons_section({})
 
 
 def test_the_gallery_caps_its_objects_keeping_test_and_zero_shot_ones_first():

@@ -31,7 +31,7 @@ def family_grasps(open_hand):
         surface = ObjectSurface(closed.vertices, closed.faces)
         tries = synthesize_grasps(model, surface, float(closed.vertices[:, 2].min()), quick)
         t = final_tries(tries)[0]
-        g = GraspToTest("test", "test", family, family, "", t.grasp.rot, t.grasp.pose - open_hand.hands_mean,
+        g = GraspToTest("test", "test", -1, family, family, "", t.grasp.rot, t.grasp.pose - open_hand.hands_mean,
                         np.zeros(10), t.grasp.trans)
         out[family] = (g, decompose(closed, DecompositionSettings()).parts, MeshDepth(closed))
     return out

@@ -1,0 +1,123 @@
+"""The compare stage's work: Table I of the run with its intervals. Every variant's errors over seeds; each
+variant against the full model as the paired per-seed difference (t interval over seeds); the model against each
+baseline as the per-grasp difference with an object-cluster bootstrap interval (grasps of one object are not
+independent); simulated success rates with Wilson intervals; exact McNemar tests on paired trials; and one
+sentence per comparison saying whether its interval resolves the sign."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from pipeline.core.stats import Interval, cluster_bootstrap, mcnemar_exact, t_interval, wilson
+
+METRICS = ("mje_cm", "rre_deg", "transl_cm", "root_mje_cm", "pa_mje_cm", "nearest_mje_cm", "nearest_rre_deg")
+RULES = {"contact": "contact_success", "hold": "hold_success"}
+UNITS = {"mje_cm": "cm", "rre_deg": "deg", "transl_cm": "cm", "root_mje_cm": "cm", "pa_mje_cm": "cm",
+         "nearest_mje_cm": "cm", "nearest_rre_deg": "deg"}
+
+
+def _per_seed_means(rows: list[dict], method: str, split: str) -> dict[int, dict[str, float]]:
+    """seed -> the mean of every metric over the split's grasps of method."""
+    by_seed: dict[int, list[dict]] = defaultdict(list)
+    for r in rows:
+        if r["method"] == method and r["split"] == split:
+            by_seed[r["seed"]].append(r)
+    return {seed: {m: float(np.mean([r[m] for r in rs])) for m in METRICS} for seed, rs in sorted(by_seed.items())}
+
+
+def variant_errors(rows: list[dict], split: str = "test") -> dict:
+    """Per metric of the model: the mean and standard deviation over seeds (and how many seeds)."""
+    seeds = _per_seed_means(rows, "model", split)
+    out = {}
+    for m in METRICS:
+        values = [v[m] for v in seeds.values()]
+        out[m] = {"mean": float(np.mean(values)) if values else float("nan"),
+                  "sd": float(np.std(values, ddof=1)) if len(values) > 1 else float("nan"), "seeds": len(values)}
+    return out
+
+
+def paired_difference(rows: list[dict], reference: list[dict], split: str = "test") -> dict[str, Interval]:
+    """Per metric: the variant's minus the reference's seed mean, paired by seed, with its t interval."""
+    mine, ref = _per_seed_means(rows, "model", split), _per_seed_means(reference, "model", split)
+    shared = sorted(set(mine) & set(ref))
+    return {m: t_interval([mine[s][m] - ref[s][m] for s in shared]) for m in METRICS}
+
+
+def model_minus_baseline(rows: list[dict], baseline: str, split: str = "test", resamples: int = 2000,
+                         seed: int = 0) -> dict[str, Interval]:
+    """Per metric: the model's error minus the baseline's per grasp (each averaged over seeds), with an
+    object-cluster bootstrap interval."""
+    grasps: dict[str, dict] = {}
+    for r in rows:
+        if r["split"] == split and r["method"] in ("model", baseline):
+            entry = grasps.setdefault(r["grasp_id"], {"object": r["object_id"], "model": [], baseline: []})
+            entry[r["method"]].append(r)
+    paired = [g for g in grasps.values() if g["model"] and g[baseline]]
+    objects = [g["object"] for g in paired]
+    return {m: cluster_bootstrap([np.mean([r[m] for r in g["model"]]) - np.mean([r[m] for r in g[baseline]])
+                                  for g in paired], objects, resamples, seed) for m in METRICS}
+
+
+def success_rates(trials: list[dict], split: str = "test") -> dict:
+    """Per variant/method and hand: each rule's rate pooled over seeds, with its Wilson interval."""
+    groups: dict[str, list[dict]] = defaultdict(list)
+    for t in trials:
+        if t["split"] == split:
+            groups[f"{t['variant']}/{t['method']}/{t['hand']}"].append(t)
+    return {key: {rule: wilson(sum(t[col] for t in ts), len(ts)).as_dict() for rule, col in RULES.items()}
+            for key, ts in sorted(groups.items())}
+
+
+def _trials_of(trials: list[dict], hand: str, split: str, variant_method: tuple[str, str]) -> dict:
+    """(grasp id, seed) -> trial of one hand, split and (variant, method)."""
+    return {(t["grasp_id"], t["seed"]): t for t in trials
+            if t["hand"] == hand and t["split"] == split and (t["variant"], t["method"]) == variant_method}
+
+
+def mcnemar(trials: list[dict], first: tuple[str, str], second: tuple[str, str], split: str = "test") -> dict:
+    """Per hand and rule: the exact McNemar test of (variant, method) first against second on the same grasps
+    (and seeds, where second has them; else its one trial per grasp)."""
+    out = {}
+    for hand in sorted({t["hand"] for t in trials}):
+        a, b = (_trials_of(trials, hand, split, vm) for vm in (first, second))
+        b_any = {g: t for (g, _), t in b.items()}
+        pairs = [(ta, b.get(key) or b_any.get(key[0])) for key, ta in sorted(a.items())]
+        pairs = [(ta, tb) for ta, tb in pairs if tb is not None]
+        out[hand] = {rule: mcnemar_exact([ta[col] for ta, _ in pairs], [tb[col] for _, tb in pairs])
+                     for rule, col in RULES.items()}
+    return out
+
+
+def sentence(what: str, metric: str, interval: Interval) -> str:
+    """One line saying whether the interval of a difference resolves its sign."""
+    est, lo, hi = interval.estimate, interval.low, interval.high
+    verdict = ("resolved: lower" if hi < 0 else "resolved: higher" if lo > 0 else "not resolved (the interval "
+               "includes zero)") if np.isfinite(lo) else "not resolved (too few samples for an interval)"
+    return f"{what}, {metric}: {est:+.2f} {UNITS[metric]} [{lo:+.2f}, {hi:+.2f}], n={interval.n}: {verdict}"
+
+
+def table1(predictions: dict[str, list[dict]], trials: list[dict], reference: str, baselines_from: str,
+           resamples: int = 2000) -> dict:
+    """Table I with its intervals, significance tests and the sentences that read them (test split)."""
+    ref = predictions[reference]
+    out = {"reference": reference, "variants": {v: variant_errors(rows) for v, rows in predictions.items()},
+           "vs_reference": {}, "vs_baselines": {}, "simulation": success_rates(trials), "mcnemar": {},
+           "sentences": []}
+    for v, rows in predictions.items():
+        if v != reference:
+            diff = paired_difference(rows, ref)
+            out["vs_reference"][v] = {m: i.as_dict() for m, i in diff.items()}
+            out["sentences"] += [sentence(f"{v} minus {reference} (paired over seeds)", m, diff[m])
+                                 for m in ("mje_cm", "rre_deg", "transl_cm")]
+    for baseline in ("mean", "retrieval"):
+        diff = model_minus_baseline(predictions[baselines_from], baseline, resamples=resamples)
+        out["vs_baselines"][baseline] = {m: i.as_dict() for m, i in diff.items()}
+        out["sentences"] += [sentence(f"{baselines_from} minus {baseline} (object bootstrap)", m, diff[m])
+                             for m in ("mje_cm", "rre_deg", "transl_cm")]
+    pairs = [(f"{v}_vs_{reference}", (reference, "model"), (v, "model")) for v in predictions if v != reference]
+    pairs.append((f"{baselines_from}_vs_mean", (baselines_from, "model"), (baselines_from, "mean")))
+    for name, first, second in pairs:
+        out["mcnemar"][name] = mcnemar(trials, first, second)
+    return out

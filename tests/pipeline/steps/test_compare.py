@@ -1,0 +1,42 @@
+from pipeline.steps.compare import METRICS, mcnemar, model_minus_baseline, paired_difference, table1
+
+
+def _rows(variant: str, offset: float, seeds=(0, 1, 2), objects=("a", "b", "c", "d")) -> list[dict]:
+    rows = []
+    for seed in seeds:
+        for k, obj in enumerate(objects):
+            for g in range(3):
+                for method, extra in (("model", offset + 0.01 * seed), ("mean", 1.0), ("retrieval", 0.1 * k - 0.15)):
+                    rows.append({"variant": variant, "method": method, "seed": seed, "split": "test",
+                                 "grasp_id": f"{obj}/{g}", "object_id": obj,
+                                 **{m: 4.0 + extra + 0.1 * g for m in METRICS}})
+    return rows
+
+
+def _trials(variant: str, method: str, success: bool, seeds=(0, 1, 2)) -> list[dict]:
+    return [{"variant": variant, "method": method, "seed": s, "hand": "softhand", "split": "test",
+             "grasp_id": f"g{k}", "contact_success": success, "hold_success": success and k % 2 == 0}
+            for s in seeds for k in range(4)]
+
+
+def test_a_consistent_paired_difference_is_resolved_and_a_tie_is_not():
+    full, worse = _rows("full", 0.0), _rows("other", 0.5)
+    assert paired_difference(worse, full)["mje_cm"].resolved and paired_difference(worse, full)["mje_cm"].low > 0
+    assert not paired_difference(full, full)["mje_cm"].resolved
+
+
+def test_the_model_against_the_baselines_by_object_bootstrap():
+    full = _rows("full", 0.0)
+    assert model_minus_baseline(full, "mean")["mje_cm"].high < 0  # one metre better everywhere
+    assert not model_minus_baseline(full, "retrieval")["mje_cm"].resolved  # better on two objects, worse on two
+
+
+def test_mcnemar_pairs_the_same_grasps_and_seeds_and_the_table_reads_as_sentences():
+    trials = _trials("full", "model", True) + _trials("full", "mean", False, seeds=(0,))
+    test = mcnemar(trials, ("full", "model"), ("full", "mean"))["softhand"]["contact"]
+    assert test["pairs"] == 12 and test["only_first"] == 12 and test["p_value"] < 0.001
+    table = table1({"full": _rows("full", 0.0), "other": _rows("other", 0.5)}, trials, "full", "full", resamples=200)
+    assert set(table["vs_reference"]) == {"other"} and table["vs_baselines"]["mean"]["mje_cm"]["resolved"]
+    assert any(s.startswith("other minus full (paired over seeds), mje_cm: +0.50 cm") and "resolved: higher" in s
+               for s in table["sentences"])
+    assert table["simulation"]["full/model/softhand"]["contact"]["estimate"] == 1.0
