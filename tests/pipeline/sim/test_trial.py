@@ -23,13 +23,15 @@ def test_ground_truth_grasps_hold_and_perturbed_ones_do_not(box_grasps, open_han
     grasps = ground_truth(t.grasps)
     contact, hold, _ = _rates(runner, grasps, parts, depth)
     assert len(grasps) == 4 and contact >= 0.75 and hold >= 0.75
-    into = [dataclasses.replace(g, hand_trans=g.hand_trans + 0.02 * palm_normal(runner.posed(g)[0], runner.side))
-            for g in grasps]  # 2 cm along the palm's normal, into the object
+    into = [dataclasses.replace(g, hand_trans=g.hand_trans + 0.03 * palm_normal(runner.posed(g)[0], runner.side))
+            for g in grasps]  # 3 cm along the palm's normal, into the object (2 cm left 8 mm in some grasps)
     turn = Rotation.from_euler("y", 90, degrees=True)
     turned = [dataclasses.replace(g, hand_rot=(Rotation.from_rotvec(g.hand_rot) * turn).as_rotvec()) for g in grasps]
     _, into_hold, into_results = _rates(runner, into, parts, depth)
     turned_contact, turned_hold, _ = _rates(runner, turned, parts, depth)
     assert into_hold <= hold - 0.5 and "penetration" in [r.failure for r in into_results]
+    assert all((r.failure == "penetration") == (r.penetration > runner.protocol.max_penetration_m)
+               for r in into_results)
     assert turned_contact <= 0.25 and turned_hold == 0
 
 
