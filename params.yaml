@@ -14,6 +14,7 @@ synthesize:
   out_dir: data/embedded        # GraspXL-layout folder: objects and mano_dataset_1 sequences
   report_dir: data/synth        # grasp_tries.parquet, rejects.parquet, contact_sheets/
   num_objects: 16               # generated objects, cycling through the shape families
+  families: [box, cylinder, bottle, mug, sphere, torus]  # in turn; also pot, bowl, spray, roundbox
   seed: 0
   texture_size: 256             # texture edge in pixels
   mesh_root: ""                 # grasp your meshes instead (YCB layout, GraspXL objects, or a flat folder)
@@ -78,15 +79,18 @@ collision:
   seed: 0
   workers: 2
 variants:                       # the Table I variants: train@<name> and evaluate@<name> (dvc.yaml), simulated, reported
-  full: {backbone: pretrained, photometric: true, alpha_schedule: true, input_size: 128, stride: 7, pose_transl: true}
+  full: {backbone: pretrained, photometric: true, alpha_schedule: true, input_size: 128, stride: 7, pose_transl: true,
+         train_objects: 0}
   no_photometric: {backbone: pretrained, photometric: false, alpha_schedule: false, input_size: 128, stride: 7,
-                   pose_transl: true}
+                   pose_transl: true, train_objects: 0}
   schedule_only: {backbone: pretrained, photometric: false, alpha_schedule: true, input_size: 128, stride: 7,
-                  pose_transl: true}
+                  pose_transl: true, train_objects: 0}
 # backbone: pretrained (DINOv2 when train.dinov2_checkpoint is set, else EfficientNet-Lite0's ImageNet weights,
 # frozen) or small (a CNN trained from scratch); photometric: add the 3DGS photometric loss; alpha_schedule: weight
 # L_mano by the alpha schedule (without photometric: the schedule-only control); input_size: input image edge (the
-# paper: 512, ablation 224); stride: 7 or 14 (Lite0 and the small CNN: 8 or 16); pose_transl: keep L_pose, L_transl
+# paper: 512, ablation 224); stride: 7 or 14 (Lite0 and the small CNN: 8 or 16); pose_transl: keep L_pose, L_transl;
+# train_objects: train on the first n training objects by stable hash of their ids (nested: a learning curve's
+# points; the baselines use the same objects), 0: all of them
 # The paper's other ablations (input_64, stride_14, no_pose_transl) and the small CNN (small_cnn) are left out of
 # the default run for time; docs/guide.md has the lines that add them.
 train:

@@ -31,7 +31,8 @@ def main(argv: list[str] | None = None) -> None:
             clear_generated(synth.out_dir)
             import_meshes(Path(synth.mesh_root), synth.mesh_units, synth.out_dir, Path.cwd(), rejects)
         else:
-            write_catalog(synth.out_dir, synth.num_objects, synth.seed, synth.texture_size)
+            write_catalog(synth.out_dir, synth.num_objects, synth.seed, synth.texture_size,
+                          families=tuple(synth.families))
     except (FileExistsError, FileNotFoundError, ValueError, HandAssetError) as exc:
         raise SystemExit(f"synthesize failed: {exc}") from None
     settings = pick(SynthSettings, synth, grasp=pick(GraspSettings, synth))

@@ -12,6 +12,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
+from pipeline.model.experiment import first_objects
 from pipeline.report.charts import write_dvc_plots_template
 from tests.conftest import ROOT
 from tests.pipeline.report.test_page import external_loads
@@ -57,7 +58,8 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     params = yaml.safe_load((tmp_path / "params.yaml").read_text())
     for section, values in TINY.items():
         params[section].update(values)
-    params["variants"]["small_cnn"] = {**params["variants"]["full"], "backbone": "small"}  # an added entry
+    params["variants"]["small_cnn"] = {**params["variants"]["full"], "backbone": "small",
+                                       "train_objects": 1}  # an added entry, on one of the two training objects
     params["variants"] = {name: {**v, "input_size": TINY_INPUT} for name, v in params["variants"].items()}
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     (tmp_path / "dvc.lock").unlink(missing_ok=True)
@@ -89,7 +91,11 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     assert "small CNN" in json.loads((tmp_path / "metrics/small_cnn.json").read_text())["backbone"]
     assert {p.name for p in (tmp_path / "models/full").iterdir()} == {"seed-0", "seed-1"}
     info = json.loads((tmp_path / "models/full/seed-0/info.json").read_text())
-    assert info["kept_by"] == "last epoch (no validation split)"
+    assert info["kept_by"] == "last epoch (no validation split)" and info["train_objects"] == 0
+    one = json.loads((tmp_path / "models/small_cnn/seed-0/info.json").read_text())
+    train = [g for g in grasps.to_pylist() if g["split"] == "train"]
+    first = first_objects(sorted({g["object_id"] for g in train}), 1)
+    assert one["train_objects"] == 1 and one["train_grasps"] == sum(g["object_id"] in first for g in train) > 0
     live = json.loads((tmp_path / "dvclive/full/metrics.json").read_text())
     assert {"grad_share", "train"} <= set(live["seed-0"]) and live["seed-0"]["train"]["img"] > 0
     assert "sentences" in json.loads((tmp_path / "metrics/table1.json").read_text())

@@ -39,6 +39,7 @@ class Synthesize:
     out_dir: Path
     report_dir: Path
     num_objects: int
+    families: list[str]
     seed: int
     texture_size: int
     mesh_root: str
@@ -127,6 +128,7 @@ class Variant:
     input_size: int
     stride: int
     pose_transl: bool
+    train_objects: int
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ import torch
 from torch import Tensor
 
 from pipeline.core import tables
+from pipeline.core.ids import stable_hash
 from pipeline.core.rotations import matrix_to_axis_angle
 from pipeline.hand import HandAsset, HandLayer
 from pipeline.hand.frames import to_camera, to_object
@@ -46,15 +47,29 @@ class Split:
     zeroshot: list[int]
 
 
-def split_examples(e: Examples, grasps: pa.Table, zeroshot_family: str) -> Split:
-    """Train/val/test by the objects' split; YCB objects, or else the named generated family, are zero-shot."""
+def split_examples(e: Examples, grasps: pa.Table, zeroshot_family: str, train_objects: int = 0) -> Split:
+    """Train/val/test by the objects' split; YCB objects, or else the named generated family, are zero-shot; with
+    train_objects, training keeps only the first that many training objects (first_objects)."""
     split_of = {g["sequence_id"]: g["split"] for g in grasps.to_pylist()}
     source = [split_of[g] for g in e.grasp_ids]
     has_ycb = "zeroshot" in source
     zero = [i for i, s in enumerate(source) if s == "zeroshot" or
             (not has_ycb and zeroshot_family and e.object_ids[i].startswith(zeroshot_family + "_"))]
-    part = lambda name: [i for i, s in enumerate(source) if s == name and i not in zero]  # noqa: E731
-    return Split(part("train"), part("val"), part("test"), zero)
+    zero_set = set(zero)
+    part = lambda name: [i for i, s in enumerate(source) if s == name and i not in zero_set]  # noqa: E731
+    train = part("train")
+    if train_objects:
+        kept = set(first_objects(sorted({e.object_ids[i] for i in train}), train_objects))
+        train = [i for i in train if e.object_ids[i] in kept]
+    return Split(train, part("val"), part("test"), zero)
+
+
+def first_objects(object_ids: list[str], count: int) -> list[str]:
+    """The first count of object_ids in the order of their stable hash: a smaller count's objects are always among
+    a larger one's (nested subsets for a learning curve); ValueError when there are fewer."""
+    if count > len(object_ids):
+        raise ValueError(f"train_objects is {count} but the training split has {len(object_ids)} objects")
+    return sorted(object_ids, key=lambda o: (stable_hash(o), o))[:count]
 
 
 def family_of(object_id: str) -> str:

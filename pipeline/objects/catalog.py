@@ -12,13 +12,17 @@ from tqdm import tqdm
 from pipeline.core import atomic
 from pipeline.ingest.graspxl import EMBEDDED_MARKER
 from pipeline.objects.export import write_textured_obj
-from pipeline.objects.families import FAMILIES
+from pipeline.objects.families import DEFAULT_FAMILIES, FAMILIES
 from pipeline.objects.surfaces import UVMesh
 from pipeline.objects.textures import PATTERNS, texture
 
 
-def object_ids(count: int, families: tuple[str, ...] = tuple(FAMILIES)) -> list[str]:
-    """Ids of the generated objects: the family name and a running number, families in turn."""
+def object_ids(count: int, families: tuple[str, ...] = DEFAULT_FAMILIES) -> list[str]:
+    """Ids of the generated objects: the family name and a running number, families in turn; ValueError names
+    a family that does not exist."""
+    unknown = sorted(set(families) - set(FAMILIES))
+    if unknown or not families:
+        raise ValueError(f"unknown shape families {unknown or '(none given)'}: choose from {', '.join(FAMILIES)}")
     return [f"{families[i % len(families)]}_{i:03d}" for i in range(count)]
 
 
@@ -48,12 +52,15 @@ def write_marker(root: Path, info: dict) -> None:
     atomic.write_text(Path(root) / EMBEDDED_MARKER, json.dumps(info, sort_keys=True) + "\n")
 
 
-def write_catalog(root: Path, count: int, seed: int, texture_size: int = 256, size_class: str = "large") -> list[Path]:
-    """Write count objects under root/object_dataset/<size_class>/<id>/ (replacing an earlier catalog there)."""
+def write_catalog(root: Path, count: int, seed: int, texture_size: int = 256, size_class: str = "large",
+                  families: tuple[str, ...] = DEFAULT_FAMILIES) -> list[Path]:
+    """Write count objects of families, in turn, under root/object_dataset/<size_class>/<id>/ (replacing an
+    earlier catalog there)."""
     root = Path(root)
+    ids = object_ids(count, families)
     clear_generated(root)
     paths = []
-    for object_id in tqdm(object_ids(count), desc="objects", unit="obj"):
+    for object_id in tqdm(ids, desc="objects", unit="obj"):
         mesh, image = generate_object(object_id, seed, texture_size)
         paths.append(write_textured_obj(root / "object_dataset" / size_class / object_id, object_id, mesh, image))
     write_marker(root, {"generator": "grasplat synthesize", "num_objects": count, "seed": seed,

@@ -1,4 +1,4 @@
-"""UV-mapped parametric surfaces: revolutions, swept tubes and boxes, oriented outwards."""
+"""UV-mapped parametric surfaces: revolutions, swept tubes and boxes (sharp or rounded), oriented outwards."""
 
 from __future__ import annotations
 
@@ -88,3 +88,18 @@ def box(extents: np.ndarray, cells: int = 6) -> UVMesh:
         uv = tile + np.stack([(gu + 1) / 2 / 3, (gv + 1) / 2 / 2], -1) * 0.98 + 0.002
         meshes.append(UVMesh(pts.reshape(-1, 3), _grid_faces(cells + 1, cells + 1), uv.reshape(-1, 2)))
     return concat(meshes)
+
+
+def rounded_box(extents: np.ndarray, radius: float, cells: int = 12) -> UVMesh:
+    """Box centred at the origin with edges and corners rounded to radius, UV-mapped as box."""
+    half = np.asarray(extents, dtype=np.float64) / 2
+    sharp = box(extents, cells)
+    inner = np.clip(sharp.vertices, -(half - radius), half - radius)
+    out = sharp.vertices - inner
+    verts = inner + radius * out / np.linalg.norm(out, axis=1, keepdims=True)
+    return UVMesh(verts, sharp.faces, sharp.uv)
+
+
+def moved(mesh: UVMesh, offset: np.ndarray) -> UVMesh:
+    """mesh translated by offset [3]."""
+    return UVMesh(mesh.vertices + np.asarray(offset, dtype=np.float64), mesh.faces, mesh.uv)

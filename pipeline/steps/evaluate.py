@@ -57,7 +57,7 @@ def evaluate_variant(asset: HandAsset, section: Train, name: str, base: Path) ->
     seeds = _seed_dirs(section.models_dir / name)
     info = json.loads((seeds[0][1] / "info.json").read_text())
     e, grasps = examples_from_tables(section.tables_dir, section.renders_dir, info["input_size"], base)
-    split, layer = split_examples(e, grasps, section.zeroshot_family), HandLayer(asset)
+    split, layer = split_examples(e, grasps, section.zeroshot_family, info["train_objects"]), HandLayer(asset)
     rows, timing, per_seed, features = [], {}, {}, None
     for seed, folder in seeds:
         info = json.loads((folder / "info.json").read_text())

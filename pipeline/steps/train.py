@@ -48,7 +48,7 @@ class Prepared:
     e: Examples  # every input view (canonical and jittered)
     grasps: pa.Table
     split: Split
-    scene: Scene | None  # the photometric loss's models and the training grasps' views; None without it
+    scene: Scene  # the photometric loss's models and the training grasps' views
     val_views: GraspViews | None
 
 
@@ -72,7 +72,7 @@ def prepare(asset: HandAsset, section: Train, variant: Variant, base: Path) -> P
     raises FileNotFoundError or ValueError on missing inputs."""
     e, grasps = examples_from_tables(section.tables_dir, section.renders_dir, variant.input_size, base,
                                      kinds=("input", "input_aug"))
-    split = split_examples(e, grasps, section.zeroshot_family)
+    split = split_examples(e, grasps, section.zeroshot_family, variant.train_objects)
     if not split.train:
         raise ValueError("no grasp of a training-split object has an input view")
     splats = tables.read_table(section.splats_dir / "splats.parquet")
@@ -132,6 +132,7 @@ def _train_seed(asset: HandAsset, p: Prepared, section: Train, name: str, varian
         return None, features
     kept = next((h for h in history if h["epoch"] == best), {})
     info = {"variant": name, "seed": seed, "backbone": dataclasses.asdict(choice),
+            "train_objects": variant.train_objects,
             "train_grasps": len({e.grasp_ids[i] for i in split.train}), "train_images": len(split.train),
             "val_grasps": len(val_index), "settings": dataclasses.asdict(s), "input_size": variant.input_size,
             "stride": variant.stride, "head": dataclasses.asdict(head_config(section)), "kept_epoch": best,

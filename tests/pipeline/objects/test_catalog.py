@@ -39,3 +39,12 @@ def test_rewriting_replaces_its_own_catalog_only(tmp_path):
     with pytest.raises(FileExistsError):
         write_catalog(foreign, 1, seed=0)
     assert (tmp_path / EMBEDDED_MARKER).is_file()
+
+
+def test_families_are_taken_in_turn_and_an_unknown_one_is_named(tmp_path):
+    assert object_ids(7) == ["box_000", "cylinder_001", "bottle_002", "mug_003", "sphere_004", "torus_005", "box_006"]
+    paths = write_catalog(tmp_path, 4, seed=0, texture_size=16, families=("pot", "roundbox"))
+    assert [p.stem for p in paths] == ["pot_000", "roundbox_001", "pot_002", "roundbox_003"]
+    with pytest.raises(ValueError, match=r"unknown shape families \['plate'\]: choose from box, .*roundbox"):
+        write_catalog(tmp_path / "x", 2, seed=0, families=("box", "plate"))
+    assert not (tmp_path / "x").exists()
