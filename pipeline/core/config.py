@@ -130,6 +130,10 @@ class Variant:
     pose_transl: bool
     train_objects: int
 
+    def __post_init__(self) -> None:
+        if self.train_objects < 0:
+            raise ValueError(f"train_objects must be 0 (every training object) or a count, not {self.train_objects}")
+
 
 @dataclass(frozen=True)
 class Train:

@@ -14,6 +14,7 @@ from pipeline.grasp.optimize import GraspSettings
 from pipeline.grasp.synthesize import SynthSettings
 from pipeline.handsplat.fit import HandFitSettings
 from pipeline.model.train import TrainSettings
+from pipeline.objects.families import DEFAULT_FAMILIES
 from pipeline.render.views import RenderSettings
 from pipeline.sim.collision import DecompositionSettings
 from pipeline.sim.runner import HANDS
@@ -54,3 +55,12 @@ def test_the_choices_of_the_types_are_the_code_s():
     assert set(typing.get_args(config.Backend)) <= set(BACKENDS)
     hands = typing.get_type_hints(config.Simulate)["hands"]
     assert typing.get_args(typing.get_args(hands)[0]) == HANDS
+
+
+def test_the_catalog_s_default_families_are_params_yaml_s():
+    assert list(DEFAULT_FAMILIES) == PARAMS["synthesize"]["families"]
+
+
+def test_a_negative_train_objects_is_refused_before_any_work():
+    with pytest.raises(ValueError, match="train_objects must be 0 .* not -2"):
+        load_settings(("variants",), ["variants.full.train_objects=-2"], ROOT / "params.yaml")
