@@ -244,12 +244,16 @@ stages:
       - pipeline/core
       - pipeline/steps/__init__.py
       - pipeline/steps/compare.py
+      - pipeline/model/__init__.py
+      - pipeline/model/splits.py
       - ${evaluate.predictions_dir}
       - ${compare.trials_file}
+      - ${train.tables_dir}/grasps.parquet
     params:
       - compare
       - variants
       - simulate.baselines_from
+      - train.zeroshot_family
     metrics:
       - ${compare.out_file}:
           cache: false

@@ -58,6 +58,7 @@ fit_objects:
   backend: auto                 # rasteriser: auto (gsplat on CUDA, else the C++ CPU kernel) | cpu | gsplat | reference
   seed: 0
   only: []                      # object ids to fit; empty fits all
+  splits: [train, val, test, zeroshot]  # fit only objects of these splits (the photometric loss: train, val)
   shard: 0                      # which of shards.count this run fits (dvc.yaml sets it per shard)
   workers: 2                    # local worker processes (one torch thread each); 1 fits in-process
 fit_hand:
@@ -119,6 +120,7 @@ train:
   photometric_crop: true        # render the square around hand and object (from each view's labels), not the view
   crop_margin: 0.05             # of the square's side, added on every edge
   photometric_samples: 2        # batch members rendered for the photometric loss per step
+  val_img: all                  # variants whose validation L_img is rendered each epoch: all | photometric | none
   joints2d_weight: 100.0        # the 2D joint term (ours: soft-argmax joints against the projected ground truth)
   joints2d_scheduled: false     # weight the 2D term by alpha too (else it stays on throughout)
   backend: auto
@@ -134,6 +136,7 @@ simulate:
   out_dir: data/trials          # trials.parquet
   metrics_file: metrics/simulate.json
   baselines_from: full          # the mean and retrieval baselines are tried from this variant's predictions
+  variants: []                  # variants whose predictions are tried; empty: all
   hands: [mano_capsule, softhand]
   save_mjcf: []                 # trials to write as MJCF for mujoco.viewer: "variant/method/grasp_id" or a grasp id
   timestep: 0.004               # s (DexGraspBench's)

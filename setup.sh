@@ -2,6 +2,7 @@
 # One-command set-up for grasplat.
 #   bash setup.sh repro   install everything, then run the whole pipeline (dvc repro) and say where the report is
 #   bash setup.sh test    install everything, then run the full test suite
+#   bash setup.sh study   install everything, then run the study (study/, about 100 objects), timing each stage
 #   bash setup.sh         install only
 # As root with apt-get, missing system packages (OSMesa, EGL, GL, g++ for the CPU rasteriser) are installed first.
 set -euo pipefail
@@ -49,8 +50,8 @@ make_venv() {
   fi
 }
 
-report_path() {
-  python -c 'from pipeline.core.params import load_sections; print(load_sections(("report",), [])["report"]["out_file"])'
+report_path() {  # the report named in a params file (default params.yaml)
+  python -c 'import sys; from pipeline.core.params import load_sections as l; print(l(("report",), [], sys.argv[1])["report"]["out_file"])' "${1:-params.yaml}"
 }
 
 install_system_packages
@@ -62,7 +63,10 @@ python -c 'from pipeline.report.charts import write_dvc_plots_template as w; w("
 
 case "${1:-}" in
   repro) dvc repro && echo "setup: the report is at $PWD/$(report_path)" ;;
+  study) python -m pipeline.study --check
+         (cd study && dvc repro) 2>&1 | python -m pipeline.study.timing study/stage_times.json
+         echo "setup: the study's report is at $PWD/study/$(report_path study/params.yaml)" ;;
   test) python -m pytest ;;
   "") echo "setup: done; activate with 'source .venv/bin/activate'" ;;
-  *) echo "usage: bash setup.sh [repro|test]" >&2; exit 2 ;;
+  *) echo "usage: bash setup.sh [repro|test|study]" >&2; exit 2 ;;
 esac

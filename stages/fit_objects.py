@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> None:
     except ValueError as exc:
         raise SystemExit(f"fit_objects failed: {exc}") from None
     splats, rejects = fit_objects(objects, views, pick(ObjectFitSettings, section), section.out_dir, Path.cwd(),
-                                  only=only, workers=section.workers)
+                                  only=only, workers=section.workers, splits=tuple(section.splits))
     tables.write_table(splats, section.out_dir / "splats.parquet")
     tables.write_table(rejects, section.out_dir / "rejects.parquet")
     psnr = splats.column("psnr").to_pylist()

@@ -22,13 +22,19 @@ log = logging.getLogger("grasplat.simulate")
 def main(argv: list[str] | None = None) -> None:
     params = stage_params("simulate", __doc__, argv, shared=("hand", "variants"))
     section, hand_params, base = params["simulate"], params["hand"], Path.cwd()
+    tried = section.variants or list(params["variants"])
+    unknown = [v for v in tried + [section.baselines_from] if v not in params["variants"]]
+    if unknown or section.baselines_from not in tried:
+        raise SystemExit(f"simulate failed: simulate.variants {tried} and baselines_from "
+                         f"{section.baselines_from!r} must name variants of params.yaml, baselines_from among "
+                         f"them (variants: {', '.join(params['variants'])})")
     try:
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         objects = tables.read_table(section.tables_dir / "objects.parquet")
         grasps = tables.read_table(section.tables_dir / "grasps.parquet")
         views = tables.read_table(section.renders_dir / "views.parquet")
         collision = tables.read_table(section.collision_dir / "collision.parquet")
-        predictions = {v: tables.read_table(section.predictions_dir / f"{v}.parquet") for v in params["variants"]}
+        predictions = {v: tables.read_table(section.predictions_dir / f"{v}.parquet") for v in tried}
     except (FileNotFoundError, HandAssetError) as exc:
         raise SystemExit(f"simulate failed: missing input {exc} (run the stages before it first)") from None
     evaluated = {r["grasp_id"]: r["split"] for t in predictions.values() for r in t.select(["grasp_id", "split"])

@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 import pytest
 import yaml
 
-from pipeline.model.experiment import first_objects
+from pipeline.model.splits import first_objects
 from pipeline.report.charts import write_dvc_plots_template
 from tests.conftest import ROOT
 from tests.pipeline.report.test_page import external_loads
@@ -98,7 +98,9 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     assert one["train_objects"] == 1 and one["train_grasps"] == sum(g["object_id"] in first for g in train) > 0
     live = json.loads((tmp_path / "dvclive/full/metrics.json").read_text())
     assert {"grad_share", "train"} <= set(live["seed-0"]) and live["seed-0"]["train"]["img"] > 0
-    assert "sentences" in json.loads((tmp_path / "metrics/table1.json").read_text())
+    table1 = json.loads((tmp_path / "metrics/table1.json").read_text())
+    assert "sentences" in table1 and "learning_curves" in table1
+    assert set(table1["variants"]) == {"full", "no_photometric", "schedule_only"}  # small_cnn: on one object
     trials = pq.read_table(tmp_path / "data/trials/trials.parquet")
     predicted = set(pq.read_table(tmp_path / "data/predictions/full.parquet").column("method").to_pylist())
     assert predicted == {"model", "mean", "retrieval"}
@@ -112,7 +114,7 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
 
 def _check_report(path: Path, objects: int, predictions: bool) -> None:
     html = path.read_text()
-    for anchor in ("dataset", "gallery", "hand", "training", "results", "simulation"):
+    for anchor in ("dataset", "gallery", "hand", "training", "results", "curve", "simulation"):
         assert f'<section id="{anchor}">' in html
     assert html.count('<div class="object">') == objects and "input image" in html and "ground truth (3DGS)" in html
     assert ("predicted (3DGS)" in html) == predictions

@@ -11,6 +11,7 @@ from pipeline.core.executor import Compute
 
 Backend = Literal["auto", "gsplat", "cpu", "reference"]  # the 3DGS rasteriser (pipeline.splat.render)
 Units = Literal["auto", "m", "cm", "mm"]
+SplitName = Literal["train", "val", "test", "zeroshot"]  # an object's split (the objects table)
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,7 @@ class FitObjects:
     backend: Backend
     seed: int
     only: list[str]
+    splits: list[SplitName]
     shard: int
     workers: int
 
@@ -162,6 +164,7 @@ class Train:
     photometric_crop: bool
     crop_margin: float
     photometric_samples: int
+    val_img: Literal["all", "photometric", "none"]
     joints2d_weight: float
     joints2d_scheduled: bool
     backend: Backend
@@ -183,6 +186,7 @@ class Simulate:
     out_dir: Path
     metrics_file: Path
     baselines_from: str
+    variants: list[str]
     hands: list[Literal["mano_capsule", "softhand"]]
     save_mjcf: list[str]
     timestep: float

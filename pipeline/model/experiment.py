@@ -13,13 +13,13 @@ import torch
 from torch import Tensor
 
 from pipeline.core import tables
-from pipeline.core.ids import stable_hash
 from pipeline.core.rotations import matrix_to_axis_angle
 from pipeline.hand import HandAsset, HandLayer
 from pipeline.hand.frames import to_camera, to_object
 from pipeline.handsplat.model import from_splats
 from pipeline.model.backbone import BackboneChoice, build_backbone
 from pipeline.model.data import Examples, load_examples
+from pipeline.model.feature_cache import cached_features
 from pipeline.model.head import HeadConfig
 from pipeline.model.metrics import (
     mean_joint_error_cm,
@@ -31,6 +31,7 @@ from pipeline.model.metrics import (
     translation_error_cm,
 )
 from pipeline.model.regressor import GraspRegressor, Prediction
+from pipeline.model.splits import first_objects, set_of
 from pipeline.splat.gaussians import Gaussians
 from pipeline.splat.ply import read_ply
 
@@ -48,28 +49,18 @@ class Split:
 
 
 def split_examples(e: Examples, grasps: pa.Table, zeroshot_family: str, train_objects: int = 0) -> Split:
-    """Train/val/test by the objects' split; YCB objects, or else the named generated family, are zero-shot; with
-    train_objects, training keeps only the first that many training objects (first_objects)."""
+    """Train/val/test by the objects' split, zero-shot by set_of; with train_objects, training keeps only the
+    first that many training objects (first_objects)."""
     split_of = {g["sequence_id"]: g["split"] for g in grasps.to_pylist()}
     source = [split_of[g] for g in e.grasp_ids]
     has_ycb = "zeroshot" in source
-    zero = [i for i, s in enumerate(source) if s == "zeroshot" or
-            (not has_ycb and zeroshot_family and e.object_ids[i].startswith(zeroshot_family + "_"))]
-    zero_set = set(zero)
-    part = lambda name: [i for i, s in enumerate(source) if s == name and i not in zero_set]  # noqa: E731
+    sets = [set_of(s, o, zeroshot_family, has_ycb) for s, o in zip(source, e.object_ids, strict=True)]
+    part = lambda name: [i for i, s in enumerate(sets) if s == name]  # noqa: E731
     train = part("train")
     if train_objects:
         kept = set(first_objects(sorted({e.object_ids[i] for i in train}), train_objects))
         train = [i for i in train if e.object_ids[i] in kept]
-    return Split(train, part("val"), part("test"), zero)
-
-
-def first_objects(object_ids: list[str], count: int) -> list[str]:
-    """The first count of object_ids in the order of their stable hash: a smaller count's objects are always among
-    a larger one's (nested subsets for a learning curve); ValueError when there are fewer."""
-    if count > len(object_ids):
-        raise ValueError(f"train_objects is {count} but the training split has {len(object_ids)} objects")
-    return sorted(object_ids, key=lambda o: (stable_hash(o), o))[:count]
+    return Split(train, part("val"), part("test"), part("zeroshot"))
 
 
 def family_of(object_id: str) -> str:
@@ -94,11 +85,14 @@ def build_model(e: Examples, train: list[int], backbone: str, checkpoint: str | 
 
 
 @torch.no_grad()
-def cached_inputs(model: GraspRegressor, images: Tensor, frozen: bool, batch: int = 16) -> Tensor:
-    """Backbone features once per image when the backbone is frozen (the feature cache), else the images."""
+def cached_inputs(model: GraspRegressor, images: Tensor, frozen: bool, batch: int = 16,
+                  cache: Path | None = None) -> Tensor:
+    """Backbone features once per image when the backbone is frozen (kept in the on-disk cache folder, if any,
+    for other variants and stages), else the images."""
     if not frozen:
         return images
-    return torch.cat([model.backbone(images[i:i + batch]) for i in range(0, len(images), batch)])
+    compute = lambda x: torch.cat([model.backbone(x[i:i + batch]) for i in range(0, len(x), batch)])  # noqa: E731
+    return cached_features(model.backbone, images, cache, compute)
 
 
 def load_models(splats: pa.Table, hand_ply: Path, asset: HandAsset, base: Path) -> tuple[Gaussians, dict]:

@@ -26,6 +26,16 @@ def line_chart(rows: list[dict], x: str, y: str, color: str, title: str, log_y: 
                              "color": {"field": color, "type": "nominal"}}})
 
 
+def curve_chart(rows: list[dict], x: str, y: str, low: str, high: str, color: str, title: str) -> str:
+    """SVG lines with points and interval bars (low to high) of y against x on a log axis, one per color."""
+    enc = {"x": {"field": x, "type": "quantitative", "scale": {"type": "log"}, "axis": {"values": sorted(
+        {r[x] for r in rows})}}, "color": {"field": color, "type": "nominal"}}
+    return svg({"title": title, "width": 420, "height": 240, "data": {"values": rows}, "layer": [
+        {"mark": {"type": "line", "point": True}, "encoding": {**enc, "y": {"field": y, "type": "quantitative",
+                                                                            "scale": {"zero": False}}}},
+        {"mark": "rule", "encoding": {**enc, "y": {"field": low, "type": "quantitative"}, "y2": {"field": high}}}]})
+
+
 def stacked_bars(rows: list[dict], x: str, y: str, color: str, title: str) -> str:
     """SVG bars of y per x, stacked by color."""
     return svg({"title": title, "width": 420, "height": 220, "data": {"values": rows}, "mark": "bar",

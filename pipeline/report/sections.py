@@ -148,6 +148,46 @@ def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) 
     return rows
 
 
+CURVE_METHODS = {"model": "{group}", "mean": "mean grasp", "retrieval": "retrieval"}
+
+
+def curve_rows(curves: dict[str, list[dict]], metric: str) -> list[dict]:
+    """Chart rows of every curve's model and, once (from the first curve), the two baselines' points."""
+    rows = []
+    for k, (group, points) in enumerate(sorted(curves.items())):
+        for method, label in CURVE_METHODS.items():
+            if method != "model" and k:
+                continue
+            rows += [{"objects": p["train_objects"], "series": label.format(group=group),
+                      **{f: p[method][metric][f] for f in ("estimate", "low", "high")}} for p in points]
+    return rows
+
+
+def learning_curve_section(table1: dict) -> str:
+    """Test MJE and RRE against the number of training objects, per group of variants, with the baselines, and
+    the table of points; a note when no variant was trained on fewer objects."""
+    curves = (table1 or {}).get("learning_curves", {})
+    if not curves:
+        return ("<p>No learning curve: every variant trains on all training objects (the study's configuration "
+                "adds variants on nested subsets; README, \"The study\").</p>")
+    charts_ = [charts.curve_chart(curve_rows(curves, m), "objects", "estimate", "low", "high", "series",
+                                  f"test {label} vs training objects (95% object-bootstrap intervals)")
+               for m, label in (("mje_cm", "MJE (cm)"), ("rre_deg", "RRE (deg)"))]
+    rows = [[group, p["train_objects"], p["seeds"], *(_interval(p[method][m]) for method in CURVE_METHODS
+                                                       for m in ("mje_cm", "rre_deg"))]
+            for group, points in sorted(curves.items()) for p in points]
+    head = ["variant", "training objects", "seeds"] + [f"{name} {m}" for name in ("model", "mean", "retrieval")
+                                                      for m in ("MJE (cm)", "RRE (deg)")]
+    return (f"<figure>{''.join(charts_)}</figure>{table(head, rows)}<p class=\"note\">Each point: the test "
+            "split's mean error (every grasp averaged over seeds) with a 95% interval from resampling test objects; "
+            "smaller training sets are nested in larger ones (first objects by stable hash). The baselines are "
+            "drawn once, from the first variant's subsets.</p>")
+
+
+def _interval(entry: dict) -> str:
+    return f"{entry['estimate']:.2f} [{entry['low']:.2f}, {entry['high']:.2f}]"
+
+
 def comparisons_section(table1: dict) -> str:
     """Every comparison's sentence (its interval and whether it resolves the sign), and the McNemar tests."""
     if not table1:
@@ -183,7 +223,8 @@ def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: st
     header = ["method", "SoftHand-like: contact rule %", "SoftHand-like: hold rule %", "MANO-capsule: contact rule %",
               "MANO-capsule: hold rule %", "MJE (cm)", "RRE (deg)", "translation (cm)",
               "zero-shot: SoftHand-like contact %", "inference (ms/image)"]
-    ours = table(header, results_rows(metrics, simulate, baselines_from), digits=2)
+    shown = {v: m for v, m in metrics.items() if not table1 or v in table1.get("variants", metrics)}
+    ours = table(header, results_rows(shown, simulate, baselines_from), digits=2)
     paper = table(["method", "grasp accuracy %", "MJE (cm)", "RRE (deg)", "translation (cm)", "YCB grasp accuracy %",
                    "time (s)"], [list(r) for r in PAPER_TABLE_I])
     return (f"<h3>This run (test split; MuJoCo)</h3>{ours}<p class=\"note\">Grasp accuracy under the paper's rule "

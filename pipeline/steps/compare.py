@@ -98,6 +98,44 @@ def sentence(what: str, metric: str, interval: Interval) -> str:
     return f"{what}, {metric}: {est:+.2f} {UNITS[metric]} [{lo:+.2f}, {hi:+.2f}], n={interval.n}: {verdict}"
 
 
+def _grasp_means(rows: list[dict], method: str, metric: str, split: str) -> tuple[list[float], list[str]]:
+    """Per grasp of split: method's error averaged over seeds, and the grasp's object."""
+    by_grasp: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        if r["method"] == method and r["split"] == split:
+            by_grasp[r["grasp_id"]].append(r)
+    ids = sorted(by_grasp)
+    return [float(np.mean([r[metric] for r in by_grasp[g]])) for g in ids], [by_grasp[g][0]["object_id"] for g in ids]
+
+
+def curve_point(rows: list[dict], objects: int, resamples: int = 2000, split: str = "test") -> dict:
+    """One learning-curve point: per method (model, mean, retrieval) and metric (MJE, RRE), the mean test error
+    with an object-cluster bootstrap interval (grasps averaged over seeds)."""
+    out: dict = {"train_objects": objects, "seeds": len({r["seed"] for r in rows})}
+    for method in ("model", "mean", "retrieval"):
+        out[method] = {m: cluster_bootstrap(*_grasp_means(rows, method, m, split), resamples).as_dict()
+                       for m in ("mje_cm", "rre_deg")}
+    return out
+
+
+def learning_curves(predictions: dict[str, list[dict]], configs: dict[str, tuple], train_objects: dict[str, int],
+                    resamples: int = 2000) -> dict:
+    """Per group of variants that differ only in their training objects (configs: variant -> its settings but
+    those), named by the variant trained on all of them: the curve's points by training objects (groups of two
+    or more sizes only)."""
+    groups: dict[tuple, list[str]] = defaultdict(list)
+    for v in predictions:
+        groups[configs[v]].append(v)
+    out = {}
+    for members in groups.values():
+        if len({train_objects[v] for v in members}) < 2:
+            continue
+        name = min(members, key=lambda v: (-train_objects[v], v))
+        out[name] = [curve_point(predictions[v], train_objects[v], resamples)
+                     for v in sorted(members, key=lambda v: train_objects[v])]
+    return out
+
+
 def table1(predictions: dict[str, list[dict]], trials: list[dict], reference: str, baselines_from: str,
            resamples: int = 2000) -> dict:
     """Table I with its intervals, significance tests and the sentences that read them (test split)."""
@@ -118,6 +156,9 @@ def table1(predictions: dict[str, list[dict]], trials: list[dict], reference: st
                              for m in ("mje_cm", "rre_deg", "transl_cm")]
     pairs = [(f"{v}_vs_{reference}", (reference, "model"), (v, "model")) for v in predictions if v != reference]
     pairs.append((f"{baselines_from}_vs_mean", (baselines_from, "model"), (baselines_from, "mean")))
+    pairs.append(("ground_truth_vs_mean", ("ground_truth", "ground_truth"), (baselines_from, "mean")))
+    simulated = {(t["variant"], t["method"]) for t in trials}
     for name, first, second in pairs:
-        out["mcnemar"][name] = mcnemar(trials, first, second)
+        if first in simulated and second in simulated:
+            out["mcnemar"][name] = mcnemar(trials, first, second)
     return out

@@ -27,6 +27,7 @@ from pipeline.model.experiment import (
     split_examples,
     summary,
 )
+from pipeline.model.feature_cache import cache_dir
 from pipeline.model.head import HeadConfig
 
 
@@ -67,7 +68,7 @@ def evaluate_variant(asset: HandAsset, section: Train, name: str, base: Path) ->
         model.load_learned_state(torch.load(folder / "model.pt", map_location="cpu", weights_only=True))
         model.eval()
         if features is None or not choice.frozen:
-            features = cached_inputs(model, e.images, True)
+            features = cached_inputs(model, e.images, True, cache=cache_dir(base) if choice.frozen else None)
         inputs = features if choice.frozen else e.images
         seed_rows = []
         for split_name, index in (("test", split.test), ("zeroshot", split.zeroshot)):

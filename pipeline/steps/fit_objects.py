@@ -48,8 +48,10 @@ def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
 
 
 def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: Path, base: Path,
-                only: list[str] | None = None, workers: int = 1) -> tuple[pa.Table, pa.Table]:
-    """Fit every object (or those in only) that has object views; returns the splats and rejects tables."""
+                only: list[str] | None = None, workers: int = 1,
+                splits: tuple[str, ...] | None = None) -> tuple[pa.Table, pa.Table]:
+    """Fit every object (or those in only, of the given splits) that has object views; returns the splats and
+    rejects tables."""
     by_object: dict[str, list[dict]] = {}
     for r in views.to_pylist():
         if r["kind"] == "object":
@@ -57,7 +59,7 @@ def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: P
     rejects = Rejects("fit_objects")
     todo = []
     for obj in objects.to_pylist():
-        if only is not None and obj["object_id"] not in only:
+        if (only is not None and obj["object_id"] not in only) or (splits is not None and obj["split"] not in splits):
             continue
         if obj["object_id"] in by_object:
             todo.append((obj, sorted(by_object[obj["object_id"]], key=lambda r: r["view_id"])))

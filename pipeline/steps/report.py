@@ -123,6 +123,7 @@ def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: l
         ("training", "Training curves", sections.training_section(run.curves)),
         ("results", "Results (Table I)", sections.results_section(run.metrics, run.simulate, baselines_from,
                                                                    run.table1)),
+        ("curve", "Learning curve", sections.learning_curve_section(run.table1)),
         ("simulation", "Simulation", sections.simulation_section(run.trials, shots) + shot_note),
     ])
 

@@ -28,6 +28,7 @@ from pipeline.model.experiment import (
     mean_grasp,
     split_examples,
 )
+from pipeline.model.feature_cache import cache_dir
 from pipeline.model.head import HeadConfig
 from pipeline.model.losses import WEIGHTS
 from pipeline.model.train import Scene, TrainSettings, Validation, train
@@ -50,6 +51,7 @@ class Prepared:
     split: Split
     scene: Scene  # the photometric loss's models and the training grasps' views
     val_views: GraspViews | None
+    feature_cache: Path | None  # frozen-backbone features shared with other variants (feature_cache.py)
 
 
 def train_settings(section: Train, variant: Variant, seed: int) -> TrainSettings:
@@ -68,8 +70,8 @@ def head_config(section: Train) -> HeadConfig:
 
 
 def prepare(asset: HandAsset, section: Train, variant: Variant, base: Path) -> Prepared:
-    """Examples, split and, for the photometric loss or its validation L_img, the fitted models and grasp views;
-    raises FileNotFoundError or ValueError on missing inputs."""
+    """Examples, split and, for the photometric loss or its validation L_img (for the variants section.val_img
+    names), the fitted models and grasp views; raises FileNotFoundError or ValueError on missing inputs."""
     e, grasps = examples_from_tables(section.tables_dir, section.renders_dir, variant.input_size, base,
                                      kinds=("input", "input_aug"))
     split = split_examples(e, grasps, section.zeroshot_family, variant.train_objects)
@@ -82,8 +84,9 @@ def prepare(asset: HandAsset, section: Train, variant: Variant, base: Path) -> P
     train_ids = sorted({e.grasp_ids[i] for i in split.train})
     val_ids = sorted({e.grasp_ids[i] for i in split.val})
     scene = Scene(hand, objects, load_grasp_views(views, train_ids, section.render_size, base, margin))
-    val_views = load_grasp_views(views, val_ids, section.render_size, base, margin) if val_ids else None
-    return Prepared(e, grasps, split, scene, val_views)
+    val_img = section.val_img == "all" or (section.val_img == "photometric" and variant.photometric)
+    val_views = load_grasp_views(views, val_ids, section.render_size, base, margin) if val_ids and val_img else None
+    return Prepared(e, grasps, split, scene, val_views, cache_dir(base))
 
 
 def _canonical(e: Examples, index: list[int]) -> list[int]:
@@ -119,7 +122,7 @@ def _train_seed(asset: HandAsset, p: Prepared, section: Train, name: str, varian
                                 head_config(section), seed, section.dvt_checkpoint or None,
                                 start=mean_grasp(e, split.train, HandLayer(asset), 1))
     if choice.frozen and features is None:
-        features = cached_inputs(model, e.images, True)
+        features = cached_inputs(model, e.images, True, cache=p.feature_cache)
     inputs, s, dev = features if choice.frozen else e.images, train_settings(section, variant, seed), world.device
     val_index = _canonical(e, split.val)
     val = Validation(e.subset(val_index).to(dev), inputs[val_index].to(dev),

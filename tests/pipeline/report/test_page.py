@@ -61,3 +61,26 @@ def test_the_gallery_caps_its_objects_keeping_test_and_zero_shot_ones_first():
     objects = [{"object_id": f"o{k}", "split": s} for k, s in enumerate(["train", "test", "train", "zeroshot"])]
     assert [o["object_id"] for o in gallery_objects(objects, 3)] == ["o0", "o1", "o3"]
     assert len(gallery_objects(objects, 24)) == 4
+
+
+def _point(objects: int, model: float) -> dict:
+    entry = lambda v: {"estimate": v, "low": v - 0.5, "high": v + 0.5, "n": 4, "resolved": True}  # noqa: E731
+    return {"train_objects": objects, "seeds": 5, **{method: {"mje_cm": entry(v), "rre_deg": entry(10 * v)}
+                                                     for method, v in (("model", model), ("mean", 5.0),
+                                                                       ("retrieval", 4.5))}}
+
+
+def test_the_learning_curve_plots_each_group_once_with_the_baselines_once():
+    curves = {"full": [_point(6, 4.8), _point(24, 4.0)], "no_photometric": [_point(6, 4.9), _point(24, 4.2)]}
+    rows = sections.curve_rows(curves, "mje_cm")
+    assert sorted({r["series"] for r in rows}) == ["full", "mean grasp", "no_photometric", "retrieval"]
+    assert len(rows) == 8 and {r["objects"] for r in rows} == {6, 24}
+    html = sections.learning_curve_section({"learning_curves": curves})
+    assert html.count("<svg") == 2 and "4.00 [3.50, 4.50]" in html and "training objects" in html
+    assert "No learning curve" in sections.learning_curve_section({"learning_curves": {}})
+
+
+def test_table_one_shows_only_the_variants_trained_on_every_object():
+    metrics = {v: {"results": {}, "per_family": {}} for v in ("full", "full_n6")}
+    html = sections.results_section(metrics, {}, "full", {"variants": {"full": {}}, "sentences": []})
+    assert "full (model)" in html and "full_n6" not in html

@@ -93,3 +93,13 @@ def test_an_object_without_held_out_views_is_fitted_without_a_score(rendered, tm
     row = splats.to_pylist()[0]
     assert row["heldout_views"] == 0 and np.isnan(row["psnr"]) and row["train_views"] == 8
     assert (tmp_path / "objects" / f"{row['object_id']}.ply").is_file()
+
+
+def test_objects_outside_the_wanted_splits_are_skipped_not_rejected(rendered, tmp_path):
+    root, objects, views = rendered
+    first_split = objects.column("split").to_pylist()[0]
+    others = tuple(s for s in ("train", "val", "test", "zeroshot") if s != first_split)
+    splats, rejects = fit_objects(objects, views, SETTINGS, tmp_path, root, splits=others)
+    assert splats.num_rows == 0
+    assert objects.column("object_id")[0].as_py() not in rejects.column("item").to_pylist()
+    assert not (tmp_path / "objects").exists()

@@ -1,4 +1,11 @@
-from pipeline.steps.compare import METRICS, mcnemar, model_minus_baseline, paired_difference, table1
+from pipeline.steps.compare import (
+    METRICS,
+    learning_curves,
+    mcnemar,
+    model_minus_baseline,
+    paired_difference,
+    table1,
+)
 
 
 def _rows(variant: str, offset: float, seeds=(0, 1, 2), objects=("a", "b", "c", "d")) -> list[dict]:
@@ -40,3 +47,28 @@ def test_mcnemar_pairs_the_same_grasps_and_seeds_and_the_table_reads_as_sentence
     assert any(s.startswith("other minus full (paired over seeds), mje_cm: +0.50 cm") and "resolved: higher" in s
                for s in table["sentences"])
     assert table["simulation"]["full/model/softhand"]["contact"]["estimate"] == 1.0
+
+
+def test_the_ground_truth_is_tested_against_the_mean_and_unsimulated_variants_are_left_out():
+    trials = (_trials("full", "model", True) + _trials("full", "mean", False, seeds=(0,))
+              + _trials("ground_truth", "ground_truth", True, seeds=(-1,)))
+    table = table1({"full": _rows("full", 0.0), "other": _rows("other", 0.5)}, trials, "full", "full", resamples=200)
+    assert set(table["mcnemar"]) == {"full_vs_mean", "ground_truth_vs_mean"}
+    gt = table["mcnemar"]["ground_truth_vs_mean"]["softhand"]["contact"]
+    assert gt["pairs"] == 4 and gt["only_first"] == 4
+
+
+def test_learning_curves_group_variants_that_differ_only_in_training_objects():
+    predictions = {"full": _rows("full", 0.0), "full_n2": _rows("full_n2", 0.8), "full_n1": _rows("full_n1", 1.5),
+                   "other": _rows("other", 0.2)}
+    configs = {"full": ("photometric",), "full_n2": ("photometric",), "full_n1": ("photometric",),
+               "other": ("none",)}
+    counts = {"full": 4, "full_n2": 2, "full_n1": 1, "other": 4}
+    curves = learning_curves(predictions, configs, counts, resamples=200)
+    assert list(curves) == ["full"]  # "other" has one size only
+    points = curves["full"]
+    assert [p["train_objects"] for p in points] == [1, 2, 4] and points[0]["seeds"] == 3
+    mje = [p["model"]["mje_cm"]["estimate"] for p in points]
+    assert mje == sorted(mje, reverse=True) and abs(mje[0] - mje[2] - 1.5) < 1e-6
+    assert points[0]["model"]["mje_cm"]["low"] - 1e-9 <= mje[0] <= points[0]["model"]["mje_cm"]["high"] + 1e-9
+    assert points[2]["mean"]["rre_deg"]["n"] == 4  # four objects resampled

@@ -1,0 +1,34 @@
+"""Which set an object's grasps belong to (train, val, test, zero-shot) and the nested training subsets of a
+learning curve: the rules training, evaluation and comparison share."""
+
+from __future__ import annotations
+
+import pyarrow as pa
+
+from pipeline.core.ids import stable_hash
+
+
+def set_of(split: str, object_id: str, zeroshot_family: str, has_ycb: bool) -> str:
+    """The set an item of an object's split belongs to: YCB objects (split zeroshot), or without YCB the named
+    generated family, are zero-shot; the rest keep their split."""
+    family = bool(zeroshot_family) and object_id.startswith(zeroshot_family + "_")
+    zero = split == "zeroshot" or (not has_ycb and family)
+    return "zeroshot" if zero else split
+
+
+def training_object_count(grasps: pa.Table, zeroshot_family: str, train_objects: int = 0) -> int:
+    """How many objects a variant with train_objects trains on: the training set's objects with a grasp (as
+    split_examples picks them), or train_objects of them."""
+    rows = grasps.select(["split", "object_id"]).to_pylist()
+    has_ycb = any(r["split"] == "zeroshot" for r in rows)
+    count = len({r["object_id"] for r in rows
+                 if set_of(r["split"], r["object_id"], zeroshot_family, has_ycb) == "train"})
+    return min(train_objects, count) if train_objects else count
+
+
+def first_objects(object_ids: list[str], count: int) -> list[str]:
+    """The first count of object_ids in the order of their stable hash: a smaller count's objects are always among
+    a larger one's (nested subsets for a learning curve); ValueError when there are fewer."""
+    if count > len(object_ids):
+        raise ValueError(f"train_objects is {count} but the training split has {len(object_ids)} objects")
+    return sorted(object_ids, key=lambda o: (stable_hash(o), o))[:count]
