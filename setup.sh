@@ -64,7 +64,7 @@ python -c 'from pipeline.report.charts import write_dvc_plots_template as w; w("
 case "${1:-}" in
   repro) dvc repro && echo "setup: the report is at $PWD/$(report_path)" ;;
   study) python -m pipeline.study --check
-         (cd study && dvc repro) 2>&1 | python -m pipeline.study.timing study/stage_times.json
+         python -m pipeline.study.timing study/stage_times.json --cwd study -- dvc repro
          echo "setup: the study's report is at $PWD/study/$(report_path study/params.yaml)" ;;
   test) python -m pytest ;;
   "") echo "setup: done; activate with 'source .venv/bin/activate'" ;;

@@ -1,12 +1,16 @@
-"""`dvc repro 2>&1 | python -m pipeline.study.timing OUT.json`: pass DVC's output through unchanged (progress bars
-included) and time each stage from its "Running stage" line to the next; prints the table and writes it (seconds
-per stage and the total) to OUT.json when any stage ran."""
+"""`python -m pipeline.study.timing OUT.json [--cwd DIR] -- dvc repro`: run the command, showing its output as it
+comes (in a pseudo-terminal when this is a terminal, so progress bars draw), and time each stage from its
+"Running stage" line to the next; prints the table and writes it (seconds per stage and the total) to OUT.json
+when any stage ran. Exits with the command's status."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import pty
 import re
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -44,18 +48,45 @@ class StageClock:
                 "total_s": round(self.clock() - self.start, 1)}
 
 
+def _echo(fd: int, clock: StageClock) -> bytes:
+    data = os.read(fd, 65536)
+    clock.feed(data.decode("utf-8", "replace"))
+    return data
+
+
+def run(cmd: list[str], cwd: Path, clock: StageClock) -> int:
+    """Run cmd in cwd, its output (stdout and stderr) echoed to stdout and fed to clock; returns its exit code."""
+    if sys.stdout.isatty():
+        here = Path.cwd()
+        os.chdir(cwd)
+        try:
+            return os.waitstatus_to_exitcode(pty.spawn(cmd, lambda fd: _echo(fd, clock)))
+        finally:
+            os.chdir(here)
+    with subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT) as proc:
+        while data := _echo(proc.stdout.fileno(), clock):
+            os.write(1, data)
+    return proc.returncode
+
+
 def main(argv: list[str] | None = None) -> None:
-    out = Path((argv if argv is not None else sys.argv[1:])[0])
+    parser = argparse.ArgumentParser(prog="python -m pipeline.study.timing", description=__doc__)
+    parser.add_argument("out", type=Path, help="JSON file for the stage times")
+    parser.add_argument("--cwd", type=Path, default=Path("."), help="folder to run the command in")
+    parser.add_argument("cmd", nargs="+", help="the command, after --")
+    args = parser.parse_args(argv)
     clock = StageClock()
-    while chunk := os.read(0, 65536):
-        os.write(1, chunk)
-        clock.feed(chunk.decode("utf-8", "replace"))
+    try:
+        code = run(args.cmd, args.cwd, clock)
+    except OSError as exc:
+        raise SystemExit(f"pipeline.study.timing: cannot run {args.cmd[0]}: {exc}") from None
     result = clock.finish()
     for name, seconds in result["stages"].items():
         print(f"stage time  {name:<28} {seconds / 60:6.1f} min")
     print(f"stage time  {'total':<28} {result['total_s'] / 60:6.1f} min")
     if result["stages"]:
-        atomic.write_text(out, json.dumps(result, indent=2) + "\n")
+        atomic.write_text(args.out, json.dumps(result, indent=2) + "\n")
+    raise SystemExit(code)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,9 @@
-from pipeline.study.timing import StageClock
+import json
+import sys
+
+import pytest
+
+from pipeline.study.timing import StageClock, main
 
 
 class FakeClock:
@@ -27,3 +32,14 @@ def test_a_no_op_run_times_no_stage():
     clock = StageClock(FakeClock())
     clock.feed("Stage 'synthesize' didn't change, skipping\nData and pipelines are up to date.\n")
     assert clock.finish()["stages"] == {}
+
+
+def test_the_command_runs_in_its_folder_and_its_status_and_stage_times_come_back(tmp_path, capfd):
+    script = "import os; print(\"Running stage 'a':\", os.getcwd()); raise SystemExit(3)"
+    out = tmp_path / "times.json"
+    with pytest.raises(SystemExit) as exit_:
+        main([str(out), "--cwd", str(tmp_path), "--", sys.executable, "-c", script])
+    assert exit_.value.code == 3
+    shown = capfd.readouterr().out
+    assert f"Running stage 'a': {tmp_path}" in shown and "stage time  a" in shown
+    assert set(json.loads(out.read_text())["stages"]) == {"a"}
