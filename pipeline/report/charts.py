@@ -26,13 +26,17 @@ def line_chart(rows: list[dict], x: str, y: str, color: str, title: str, log_y: 
                              "color": {"field": color, "type": "nominal"}}})
 
 
-def curve_chart(rows: list[dict], x: str, y: str, low: str, high: str, color: str, title: str) -> str:
-    """SVG lines with points and interval bars (low to high) of y against x on a log axis, one per color."""
-    enc = {"x": {"field": x, "type": "quantitative", "scale": {"type": "log"}, "axis": {"values": sorted(
-        {r[x] for r in rows})}}, "color": {"field": color, "type": "nominal"}}
+def curve_chart(rows: list[dict], x: str, y: str, low: str, high: str, color: str, title: str,
+                axes: tuple[str, str]) -> str:
+    """SVG lines with points and interval bars (low to high) of y against x on a log axis, one per color; axes:
+    the x and y titles."""
+    xs = sorted({r[x] for r in rows})
+    enc = {"x": {"field": x, "type": "quantitative", "title": axes[0], "axis": {"values": xs},
+                 "scale": {"type": "log", "domain": [xs[0] / 1.25, xs[-1] * 1.25]}},
+           "color": {"field": color, "type": "nominal", "title": None}}
     return svg({"title": title, "width": 420, "height": 240, "data": {"values": rows}, "layer": [
-        {"mark": {"type": "line", "point": True}, "encoding": {**enc, "y": {"field": y, "type": "quantitative",
-                                                                            "scale": {"zero": False}}}},
+        {"mark": {"type": "line", "point": True}, "encoding": {**enc, "y": {
+            "field": y, "type": "quantitative", "title": axes[1], "scale": {"zero": False}}}},
         {"mark": "rule", "encoding": {**enc, "y": {"field": low, "type": "quantitative"}, "y2": {"field": high}}}]})
 
 

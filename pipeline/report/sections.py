@@ -171,7 +171,8 @@ def learning_curve_section(table1: dict) -> str:
         return ("<p>No learning curve: every variant trains on all training objects (the study's configuration "
                 "adds variants on nested subsets; README, \"The study\").</p>")
     charts_ = [charts.curve_chart(curve_rows(curves, m), "objects", "estimate", "low", "high", "series",
-                                  f"test {label} vs training objects (95% object-bootstrap intervals)")
+                                  f"test {label} against training objects (95% intervals)",
+                                  ("training objects (log scale)", f"test {label}"))
                for m, label in (("mje_cm", "MJE (cm)"), ("rre_deg", "RRE (deg)"))]
     rows = [[group, p["train_objects"], p["seeds"], *(_interval(p[method][m]) for method in CURVE_METHODS
                                                        for m in ("mje_cm", "rre_deg"))]
@@ -181,7 +182,7 @@ def learning_curve_section(table1: dict) -> str:
     return (f"<figure>{''.join(charts_)}</figure>{table(head, rows)}<p class=\"note\">Each point: the test "
             "split's mean error (every grasp averaged over seeds) with a 95% interval from resampling test objects; "
             "smaller training sets are nested in larger ones (first objects by stable hash). The baselines are "
-            "drawn once, from the first variant's subsets.</p>")
+            "drawn once, from the first variant's subsets; lines that coincide hide one another.</p>")
 
 
 def _interval(entry: dict) -> str:
