@@ -45,19 +45,25 @@ def paired_difference(rows: list[dict], reference: list[dict], split: str = "tes
     return {m: t_interval([mine[s][m] - ref[s][m] for s in shared]) for m in METRICS}
 
 
+def _grasp_errors(rows: list[dict], method: str, split: str) -> dict[str, tuple[str, dict[str, float]]]:
+    """Per grasp of split, in row order: its object and method's error per metric, averaged over seeds."""
+    by_grasp: dict[str, list[dict]] = defaultdict(list)
+    for r in rows:
+        if r["method"] == method and r["split"] == split:
+            by_grasp[r["grasp_id"]].append(r)
+    return {g: (rs[0]["object_id"], {m: float(np.mean([r[m] for r in rs])) for m in METRICS})
+            for g, rs in by_grasp.items()}
+
+
 def model_minus_baseline(rows: list[dict], baseline: str, split: str = "test", resamples: int = 2000,
                          seed: int = 0) -> dict[str, Interval]:
     """Per metric: the model's error minus the baseline's per grasp (each averaged over seeds), with an
     object-cluster bootstrap interval."""
-    grasps: dict[str, dict] = {}
-    for r in rows:
-        if r["split"] == split and r["method"] in ("model", baseline):
-            entry = grasps.setdefault(r["grasp_id"], {"object": r["object_id"], "model": [], baseline: []})
-            entry[r["method"]].append(r)
-    paired = [g for g in grasps.values() if g["model"] and g[baseline]]
-    objects = [g["object"] for g in paired]
-    return {m: cluster_bootstrap([np.mean([r[m] for r in g["model"]]) - np.mean([r[m] for r in g[baseline]])
-                                  for g in paired], objects, resamples, seed) for m in METRICS}
+    mine, theirs = _grasp_errors(rows, "model", split), _grasp_errors(rows, baseline, split)
+    paired = [g for g in mine if g in theirs]
+    objects = [mine[g][0] for g in paired]
+    return {m: cluster_bootstrap([mine[g][1][m] - theirs[g][1][m] for g in paired], objects, resamples, seed)
+            for m in METRICS}
 
 
 def success_rates(trials: list[dict], split: str = "test") -> dict:
@@ -98,23 +104,15 @@ def sentence(what: str, metric: str, interval: Interval) -> str:
     return f"{what}, {metric}: {est:+.2f} {UNITS[metric]} [{lo:+.2f}, {hi:+.2f}], n={interval.n}: {verdict}"
 
 
-def _grasp_means(rows: list[dict], method: str, metric: str, split: str) -> tuple[list[float], list[str]]:
-    """Per grasp of split: method's error averaged over seeds, and the grasp's object."""
-    by_grasp: dict[str, list[dict]] = defaultdict(list)
-    for r in rows:
-        if r["method"] == method and r["split"] == split:
-            by_grasp[r["grasp_id"]].append(r)
-    ids = sorted(by_grasp)
-    return [float(np.mean([r[metric] for r in by_grasp[g]])) for g in ids], [by_grasp[g][0]["object_id"] for g in ids]
-
-
 def curve_point(rows: list[dict], objects: int, resamples: int = 2000, split: str = "test") -> dict:
     """One learning-curve point: per method (model, mean, retrieval) and metric (MJE, RRE), the mean test error
     with an object-cluster bootstrap interval (grasps averaged over seeds)."""
     out: dict = {"train_objects": objects, "seeds": len({r["seed"] for r in rows})}
     for method in ("model", "mean", "retrieval"):
-        out[method] = {m: cluster_bootstrap(*_grasp_means(rows, method, m, split), resamples).as_dict()
-                       for m in ("mje_cm", "rre_deg")}
+        errors = _grasp_errors(rows, method, split)
+        ids = sorted(errors)
+        out[method] = {m: cluster_bootstrap([errors[g][1][m] for g in ids], [errors[g][0] for g in ids],
+                                            resamples).as_dict() for m in ("mje_cm", "rre_deg")}
     return out
 
 
