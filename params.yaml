@@ -35,7 +35,7 @@ ingest:
   out_dir: data/tables
 render:
   tables_dir: data/tables       # ingest's tables (objects, grasps, sequences)
-  out_dir: data/renders         # images/<object>/<view>_{rgb,depth,mask}.png, views.parquet, rejects.parquet
+  out_dir: data/renders         # views.parquet (PNGs in each shard's images.parquet), rejects.parquet
   size: 128                     # image edge in pixels (the paper: 512)
   fov_deg: 40.0                 # vertical field of view of every camera
   supersample: 2                # s x s samples per pixel, averaged (anti-aliasing; OSMesa has none)

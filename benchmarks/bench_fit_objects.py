@@ -23,6 +23,7 @@ from pipeline.core.meshes import load_object_mesh
 from pipeline.core.views import load_views
 from pipeline.hand import load_hand
 from pipeline.objects.catalog import write_catalog
+from pipeline.render.records import pack_views
 from pipeline.render.renderer import OBJECT, Renderer, object_mesh
 from pipeline.render.views import RenderSettings, render_object_views
 from pipeline.splat.fit import fit, scene_scale
@@ -35,15 +36,17 @@ def _render_objects(root: Path, count: int) -> tuple[list[dict], dict[str, list[
     objects = ingest(root, "original", None, "auto", load_hand(None), 0.005, 0.2, root).objects.to_pylist()
     s = RenderSettings()
     renderer = Renderer(s.size, s.size, s.fov_deg, s.supersample)
-    views = {}
+    rows = []
     try:
         for obj in objects:
             mesh = load_object_mesh(obj, root)
             renderer.set_mesh(OBJECT, object_mesh(mesh, np.asarray(obj["base_color"])))
-            views[obj["object_id"]] = render_object_views(renderer, obj["object_id"], np.asarray(mesh.vertices), s,
-                                                          root / "images", root)
+            rows += render_object_views(renderer, obj["object_id"], np.asarray(mesh.vertices), s)
     finally:
         renderer.close()
+    views: dict[str, list[dict]] = {}
+    for r in pack_views(rows, root / "images.parquet", root).to_pylist():
+        views.setdefault(r["object_id"], []).append(r)
     return objects, views
 
 

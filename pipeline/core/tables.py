@@ -17,7 +17,7 @@ import pyarrow.parquet as pq
 
 from pipeline.core import atomic
 
-SCHEMA_VERSION = "1.3"  # 1.3: a validation split; predictions and trials per training seed, aligned errors
+SCHEMA_VERSION = "1.4"  # 1.4: rendered PNGs packed in view_images Parquet files (views.images_file)
 
 
 def vec(n: int) -> pa.DataType:
@@ -30,9 +30,10 @@ def _f(name: str, kind: pa.DataType, doc: str, unit: str = "", nullable: bool = 
     return pa.field(name, kind, nullable=nullable, metadata=meta)
 
 
-def _schema(table: str, doc: str, fields: list[pa.Field], sort_by: list[str]) -> pa.Schema:
+def _schema(table: str, doc: str, fields: list[pa.Field], sort_by: list[str],
+            extra: dict[str, str] | None = None) -> pa.Schema:
     return pa.schema(fields, metadata={"table": table, "doc": doc, "schema_version": SCHEMA_VERSION,
-                                       "sort_by": ",".join(sort_by)})
+                                       "sort_by": ",".join(sort_by), **(extra or {})})
 
 
 _HAND = [
@@ -124,15 +125,37 @@ VIEWS = _schema("views", "One row per rendered view: object alone, hand alone, h
     _f("grasp_id", pa.string(), "sequence_id of the grasp shown; null for object and hand views", nullable=True),
     _f("pose_id", pa.int32(), "hand_poses row shown in a hand view; null otherwise", nullable=True),
     _f("split", pa.string(), "train | test (held-out views for evaluation)"),
-    _f("image_path", pa.string(), "8-bit RGB PNG, white background"),
-    _f("depth_path", pa.string(), "16-bit PNG: linear depth along the view axis in units of 0.1 mm, 0 = none"),
-    _f("mask_path", pa.string(), "8-bit PNG labels: 0 background, 1 object, 2 hand"),
+    _f("images_file", pa.string(), "view_images Parquet file holding this view's PNGs (image, depth, mask), "
+       "relative to the project root when inside it"),
     _f("width", pa.int32(), "pixels"),
     _f("height", pa.int32(), "pixels"),
     _f("intrinsics", vec(4), "fx, fy, cx, cy in pixels; pixel centres at integer + 0.5", "px"),
     _f("camera_to_world", vec(16), "row-major 4x4, OpenCV axes (x right, y down, z forward), in the object's "
        "own frame (the mesh file's coordinates, metres); for hand views in the hand layer's output frame", "m"),
 ], ["kind", "view_id"])
+
+
+def png_struct() -> pa.DataType:
+    """An image as Hugging Face `datasets` stores one (its Image feature): PNG bytes and a file name."""
+    return pa.struct([pa.field("bytes", pa.binary()), pa.field("path", pa.string())])
+
+
+IMAGE_COLUMNS = ("image", "depth", "mask")
+HF_IMAGE_FEATURES = json.dumps({"info": {"features": {c: {"_type": "Image"} for c in IMAGE_COLUMNS}}})
+VIEW_IMAGES = _schema("view_images", "The PNGs of rendered views, one row per view, in the layout Hugging Face "
+                      "`datasets` reads as images (the schema's `huggingface` metadata names the Image columns).", [
+    _f("view_id", pa.string(), "the views table's view"),
+    _f("kind", pa.string(), "the view's kind (views table)"),
+    _f("object_id", pa.string(), "object shown; null for hand views", nullable=True),
+    _f("grasp_id", pa.string(), "grasp shown; null for object and hand views", nullable=True),
+    _f("split", pa.string(), "the view's split (views table)"),
+    _f("image", png_struct(), "8-bit RGB PNG, white background; path: <object or hand>/<view_id>_rgb.png, the "
+       "name the loose-PNG export writes", nullable=True),
+    _f("depth", png_struct(), "16-bit PNG: linear depth along the view axis in units of 0.1 mm, 0 = none; path "
+       "<object or hand>/<view_id>_depth.png", "0.1 mm", nullable=True),
+    _f("mask", png_struct(), "8-bit PNG labels: 0 background, 1 object, 2 hand; path "
+       "<object or hand>/<view_id>_mask.png", nullable=True),
+], ["object_id", "view_id"], {"huggingface": HF_IMAGE_FEATURES})
 
 SPLATS = _schema("splats", "One row per object fitted as 3D Gaussians (INRIA PLY), with held-out quality.", [
     _f("object_id", pa.string(), "object fitted"),
@@ -286,10 +309,10 @@ def with_metadata(table: pa.Table, extra: dict[str, Any]) -> pa.Table:
     return table.replace_schema_metadata(meta)
 
 
-def write_table(table: pa.Table, path: Path) -> None:
+def write_table(table: pa.Table, path: Path, row_group_size: int = 1 << 20) -> None:
     """Write Parquet atomically; identical tables give identical bytes."""
     buf = io.BytesIO()
-    pq.write_table(table, buf, compression="zstd", row_group_size=1 << 20)
+    pq.write_table(table, buf, compression="zstd", row_group_size=row_group_size)
     atomic.write_bytes(Path(path), buf.getvalue())
 
 

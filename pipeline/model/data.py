@@ -3,6 +3,7 @@ input camera's frame, plus the predefined grasp views the photometric loss draws
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +15,7 @@ from torch import Tensor
 
 from pipeline.core.camera import row_cameras
 from pipeline.core.rotations import axis_angle_to_matrix
+from pipeline.core.views import decode_labels, read_pngs
 from pipeline.hand.frames import to_camera
 
 
@@ -48,8 +50,9 @@ class Examples:
                                                             "wrist_offset", "cam_to_object", "intrinsics")))
 
 
-def _image(path: Path, size: int) -> np.ndarray:
-    return np.asarray(Image.open(path).convert("RGB").resize((size, size), Image.BILINEAR), np.float32) / 255
+def _image(png: bytes, size: int) -> np.ndarray:
+    with Image.open(io.BytesIO(png)) as img:
+        return np.asarray(img.convert("RGB").resize((size, size), Image.BILINEAR), np.float32) / 255
 
 
 def load_examples(grasps: pa.Table, views: pa.Table, size: int, base: Path,
@@ -66,7 +69,7 @@ def load_examples(grasps: pa.Table, views: pa.Table, size: int, base: Path,
     c2w = torch.as_tensor(np.asarray([r["camera_to_world"] for r in inputs], np.float32)).reshape(-1, 4, 4)
     offset = f("wrist") - f("hand_trans")
     rot, transl = to_camera(axis_angle_to_matrix(f("hand_rot")), f("hand_trans"), offset, c2w)
-    images = np.stack([_image(base / r["image_path"], size) for r in inputs])
+    images = np.stack([_image(png, size) for png in read_pngs(inputs, base)])
     _, Ks = row_cameras(inputs)
     Ks[:, 0] /= np.asarray([r["width"] for r in inputs])[:, None]
     Ks[:, 1] /= np.asarray([r["height"] for r in inputs])[:, None]
@@ -106,12 +109,12 @@ def crop_box(mask: np.ndarray, margin: float) -> tuple[float, float, float]:  # 
     return float(cx - side / 2), float(cy - side / 2), float(side)
 
 
-def _cropped(path: Path, box: tuple[float, float, float], size: int) -> np.ndarray:
+def _cropped(png: bytes, box: tuple[float, float, float], size: int) -> np.ndarray:
     """The image's square box (white beyond its edges, as the renders' background) resized to size x size with
     the same filter as a whole view, in [0, 1]."""
     x0, y0, side = box
     pad = int(np.ceil(side))
-    with Image.open(path) as img:
+    with Image.open(io.BytesIO(png)) as img:
         canvas = Image.new("RGB", (img.width + 2 * pad, img.height + 2 * pad), (255, 255, 255))
         canvas.paste(img.convert("RGB"), (pad, pad))
     out = canvas.resize((size, size), Image.BILINEAR, box=(x0 + pad, y0 + pad, x0 + pad + side, y0 + pad + side))
@@ -130,12 +133,13 @@ def load_grasp_views(views: pa.Table, grasp_ids: list[str], size: int, base: Pat
             by_grasp.setdefault(r["grasp_id"], []).append(r)
     for gid, rows in by_grasp.items():
         rows.sort(key=lambda r: r["view_id"])
+        pngs = read_pngs(rows, base)
         if crop_margin is None:
             boxes = [(0.0, 0.0, float(r["width"])) for r in rows]
-            images = [_image(base / r["image_path"], size) for r in rows]
+            images = [_image(png, size) for png in pngs]
         else:
-            boxes = [crop_box(np.asarray(Image.open(base / r["mask_path"])), crop_margin) for r in rows]
-            images = [_cropped(base / r["image_path"], box, size) for r, box in zip(rows, boxes, strict=True)]
+            boxes = [crop_box(decode_labels(mask), crop_margin) for mask in read_pngs(rows, base, "mask")]
+            images = [_cropped(png, box, size) for png, box in zip(pngs, boxes, strict=True)]
         c2w, Ks = row_cameras(rows)
         for K, (x0, y0, side) in zip(Ks, boxes, strict=True):
             K[:2] = (K[:2] - np.array([[0, 0, x0], [0, 0, y0]])) * (size / side)

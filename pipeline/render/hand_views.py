@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pyarrow as pa
 import torch
@@ -13,7 +11,7 @@ from pipeline.core import camera, tables
 from pipeline.hand import HandLayer, anatomy
 from pipeline.hand.asset import HandAsset
 from pipeline.render.cameras import orbit
-from pipeline.render.records import view_row, write_view
+from pipeline.render.records import encode_view, view_row
 from pipeline.render.renderer import HAND, Renderer
 from pipeline.render.skin import skin_colors
 
@@ -35,9 +33,8 @@ def hand_pose_set(asset: HandAsset, grasp_poses: np.ndarray, count: int, heldout
                                                   "hand_pose": np.array(poses, np.float32)})
 
 
-def render_hand_views(renderer: Renderer, asset: HandAsset, poses: pa.Table, views: int, settings, out: Path,
-                      base: Path) -> list[dict]:
-    """views renders of every pose in poses (the scene must hold no object)."""
+def render_hand_views(renderer: Renderer, asset: HandAsset, poses: pa.Table, views: int, settings) -> list[dict]:
+    """views renders of every pose in poses (the scene must hold no object), PNGs named hand/<view>."""
     layer = HandLayer(asset, flat_hand_mean=True)
     colors = skin_colors(asset)
     rows = []
@@ -51,7 +48,7 @@ def render_hand_views(renderer: Renderer, asset: HandAsset, poses: pa.Table, vie
         for k, c2w in enumerate(orbit(center, radius, views, upper_only=False)):
             view_id = f"hand-{pose['pose_id']:03d}-{k:02d}"
             rows.append(view_row(view_id, "hand", None, None, pose["split"], c2w,
-                                 write_view(renderer.render(c2w), out, view_id, base), settings,
+                                 encode_view(renderer.render(c2w), view_id, "hand"), settings,
                                  pose_id=pose["pose_id"]))
     renderer.set_mesh(HAND, None)
     return rows

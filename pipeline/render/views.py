@@ -4,7 +4,6 @@ canonical camera, then jittered ones) and the hand with the object from the pred
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -15,7 +14,7 @@ from pipeline.core import camera, ids
 from pipeline.hand import HandLayer
 from pipeline.hand.asset import HandAsset
 from pipeline.render.cameras import orbit
-from pipeline.render.records import view_row, write_view
+from pipeline.render.records import encode_view, view_row
 from pipeline.render.renderer import HAND, Renderer
 from pipeline.render.skin import skin_colors
 
@@ -61,21 +60,21 @@ def input_cameras(grasp: dict, start_pose: tuple, count: int) -> list[tuple[str,
     return [("input", c2w)] + [("input_aug", camera.jitter_camera(c2w, np.zeros(3), rng)) for _ in range(count - 1)]
 
 
-def render_object_views(renderer: Renderer, object_id: str, vertices: np.ndarray, s: RenderSettings, out: Path,
-                        base: Path) -> list[dict]:
-    """Views of the object alone on a sphere around it (the scene holds the object only)."""
+def render_object_views(renderer: Renderer, object_id: str, vertices: np.ndarray, s: RenderSettings) -> list[dict]:
+    """Views of the object alone on a sphere around it (the scene holds the object only), PNGs named after
+    the object."""
     radius = camera.distance_for_fov(camera.bounding_radius(vertices), s.fov_deg, fill=0.8)
     rows = []
     for k, c2w in enumerate(orbit(np.zeros(3), radius, s.object_views, upper_only=False)):
         view_id = f"{object_id}-object-{k:03d}"
         split = "test" if (k % s.heldout_every) == s.heldout_every - 1 else "train"
         rows.append(view_row(view_id, "object", object_id, None, split, c2w,
-                         write_view(renderer.render(c2w), out, view_id, base), s))
+                             encode_view(renderer.render(c2w), view_id, object_id), s))
     return rows
 
 
 def render_grasp_views(renderer: Renderer, layer: HandLayer, asset: HandAsset, object_id: str, vertices: np.ndarray,
-                       grasp: dict, start_pose: tuple, s: RenderSettings, out: Path, base: Path) -> list[dict]:
+                       grasp: dict, start_pose: tuple, s: RenderSettings) -> list[dict]:
     """The input images (object alone: the canonical camera, then jittered ones) and hand + object from the
     predefined viewpoints."""
     grasp_id = grasp["sequence_id"]
@@ -85,12 +84,12 @@ def render_grasp_views(renderer: Renderer, layer: HandLayer, asset: HandAsset, o
     for k, (kind, c2w) in enumerate(input_cameras(grasp, start_pose, s.input_views)):
         view_id = f"{stem}-input" + (f"-{k:02d}" if k else "")
         rows.append(view_row(view_id, kind, object_id, grasp_id, "train", c2w,
-                             write_view(renderer.render(c2w), out, view_id, base), s))
+                             encode_view(renderer.render(c2w), view_id, object_id), s))
     renderer.set_mesh(HAND, hand_mesh(layer, asset, grasp))
     radius = camera.distance_for_fov(camera.bounding_radius(vertices) + 0.1, s.fov_deg, fill=0.9)
     for k, view in enumerate(orbit(np.zeros(3), radius, s.grasp_views, upper_only=True)):
         view_id = f"{stem}-view-{k:02d}"
         rows.append(view_row(view_id, "grasp", object_id, grasp_id, "train", view,
-                         write_view(renderer.render(view), out, view_id, base), s))
+                             encode_view(renderer.render(view), view_id, object_id), s))
     renderer.set_mesh(HAND, None)
     return rows

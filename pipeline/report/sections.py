@@ -42,17 +42,17 @@ def dataset_section(objects: list[dict], grasps: list[dict], views: list[dict],
 
 
 def gallery_section(objects: list[dict], views: list[dict], splats: list[dict], sheets: dict[str, Path],
-                    chosen: dict[str, str], grasp_renders: dict[str, list[tuple[np.ndarray, str]]], base: Path,
-                    grasp_views: int = 3) -> str:
-    """Per object: the input image and grasp views of its chosen grasp, the predicted beside the ground-truth
-    grasp rendered from 3DGS, and its 3DGS renders beside ground truth (PSNR)."""
+                    chosen: dict[str, str], grasp_renders: dict[str, list[tuple[np.ndarray, str]]],
+                    pngs: dict[str, bytes], grasp_views: int = 3) -> str:
+    """Per object: the input image and grasp views of its chosen grasp (pngs: view id -> RGB PNG bytes), the
+    predicted beside the ground-truth grasp rendered from 3DGS, and its 3DGS renders beside ground truth (PSNR)."""
     psnr = {s["object_id"]: s["psnr"] for s in splats}
     out = []
     for obj in objects:
         oid = obj["object_id"]
         mine = sorted((v for v in views if v["grasp_id"] == chosen.get(oid)), key=lambda v: v["view_id"])
-        figures = [image(base / v["image_path"], "input image") for v in mine if v["kind"] == "input"]
-        figures += [image(base / v["image_path"], v["view_id"].rsplit("-", 1)[-1]) for v in mine
+        figures = [image(pngs[v["view_id"]], "input image") for v in mine if v["kind"] == "input"]
+        figures += [image(pngs[v["view_id"]], v["view_id"].rsplit("-", 1)[-1]) for v in mine
                     if v["kind"] == "grasp"][:grasp_views]
         figures += [image(img, caption) for img, caption in grasp_renders.get(oid, [])]
         if oid in sheets:

@@ -1,5 +1,5 @@
 """The render stage's work: the hand alone, then every object's views, input images and grasp views, fanned out
-over the executor, with the views, hand_poses and rejects tables."""
+over the executor, with the views, view_images, hand_poses and rejects tables."""
 
 from __future__ import annotations
 
@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from pipeline.core import meshes, tables
+from pipeline.core import meshes
 from pipeline.core.executor import map_ordered
 from pipeline.core.rejects import Rejects, display_path
 from pipeline.hand import HandLayer
 from pipeline.hand.asset import HandAsset
 from pipeline.render.hand_views import hand_pose_set, render_hand_views
-from pipeline.render.records import write_sheet
+from pipeline.render.records import pack_views, write_sheet
 from pipeline.render.renderer import OBJECT, Renderer, object_mesh
 from pipeline.render.views import RenderSettings, render_grasp_views, render_object_views
 
@@ -38,8 +38,7 @@ def _render_task(obj: dict) -> tuple[list[dict], list[tuple]]:
     w = _WORKER
     problems = Rejects("render")
     rows = _render_one(w["renderer"], w["layer"], w["asset"], obj, w["grasps"].get(obj["object_id"], []),
-                       w["starts"], w["settings"], w["out"] / "images" / obj["object_id"], w["base"], problems,
-                       w["out"] / "sheets" / f"{obj['object_id']}.png")
+                       w["starts"], w["settings"], w["base"], problems, w["out"] / "sheets" / f"{obj['object_id']}.png")
     return rows, problems.rows
 
 
@@ -47,8 +46,7 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
                    out: Path, base: Path, only: list[str] | None = None, workers: int = 1,
                    with_hand: bool = True) -> tuple:
     """Render the hand alone (unless not with_hand), then every object (or those in only) and its grasps,
-    over workers processes, into out/images/<object>/ (the hand into out/images/hand/), with one sheet per
-    object in out/sheets/.
+    over workers processes, writing their PNGs into out/images.parquet and one sheet per object in out/sheets/.
 
     Returns the views, hand_poses and rejects tables.
     """
@@ -61,7 +59,7 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
     if with_hand:
         renderer = Renderer(s.size, s.size, s.fov_deg, s.supersample)
         try:
-            rows = render_hand_views(renderer, asset, poses, s.hand_views, s, out / "images" / "hand", base)
+            rows = render_hand_views(renderer, asset, poses, s.hand_views, s)
         finally:
             renderer.close()
     todo = [o for o in objects.to_pylist() if only is None or o["object_id"] in only]
@@ -75,11 +73,11 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
         rows += obj_rows
         for problem in problems:
             rejects.add(*problem)
-    return tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, rows)), poses, rejects.table()
+    return pack_views(rows, out / "images.parquet", base), poses, rejects.table()
 
 
 def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dict, grasp_rows: list[dict],
-                starts: dict, s: RenderSettings, out: Path, base: Path, rejects: Rejects, sheet: Path) -> list[dict]:
+                starts: dict, s: RenderSettings, base: Path, rejects: Rejects, sheet: Path) -> list[dict]:
     """All views of one object; a mesh that cannot be rendered becomes a reject."""
     object_id, path = obj["object_id"], base / obj["mesh_path"]
     try:
@@ -89,9 +87,9 @@ def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dic
         rejects.add("object", object_id, display_path(path, base), f"cannot render: {exc}")
         return []
     verts = np.asarray(mesh.vertices)
-    rows = render_object_views(renderer, object_id, verts, s, out, base)
+    rows = render_object_views(renderer, object_id, verts, s)
     for g in grasp_rows:
-        rows += render_grasp_views(renderer, layer, asset, object_id, verts, g, starts[g["sequence_id"]], s, out, base)
+        rows += render_grasp_views(renderer, layer, asset, object_id, verts, g, starts[g["sequence_id"]], s)
     renderer.set_mesh(OBJECT, None)
-    write_sheet(sheet, rows, base)
+    write_sheet(sheet, rows)
     return rows

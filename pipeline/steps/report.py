@@ -8,6 +8,7 @@ from pathlib import Path
 import mujoco
 import pyarrow as pa
 
+from pipeline.core.views import read_pngs
 from pipeline.hand import HandAsset
 from pipeline.handsplat.model import from_splats
 from pipeline.report import page, renders, sections
@@ -93,6 +94,12 @@ def gallery_objects(objects: list[dict], count: int) -> list[dict]:
     return sorted(picked, key=lambda o: o["object_id"])
 
 
+def gallery_pngs(views: list[dict], grasp_ids: set[str], base: Path) -> dict[str, bytes]:
+    """view id -> RGB PNG bytes of the input and grasp views of grasp_ids."""
+    rows = [v for v in views if v["grasp_id"] in grasp_ids and v["kind"] in ("input", "grasp")]
+    return dict(zip((v["view_id"] for v in rows), read_pngs(rows, base), strict=True))
+
+
 def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: list[Path], base: Path,
                 baselines_from: str, snapshots: int, physics: Physics, protocol: Protocol,
                 backend: str = "auto", gallery: int = 24) -> str:
@@ -112,7 +119,8 @@ def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: l
         shots, shot_note = [], f"<p class=\"note\">No trial snapshots: MuJoCo could not render ({page.text(exc)}).</p>"
     hand_images = [(hand_dir / "side_by_side.png", "held-out hand views: ground truth / 3DGS"),
                    (hand_dir / "grasp_check.png", "grasp views: ground truth / hand + object 3DGS")]
-    figures = sections.gallery_section(shown, run.views, run.splats, sheets, chosen, grasp_images, base)
+    figures = sections.gallery_section(shown, run.views, run.splats, sheets, chosen, grasp_images,
+                                       gallery_pngs(run.views, set(chosen.values()), base))
     if len(shown) < len(run.objects):
         cap = f"{len(shown)} of {len(run.objects)} objects (report.gallery_objects)"
         figures = f'<p class="note">{cap}.</p>' + figures

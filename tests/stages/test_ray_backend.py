@@ -25,4 +25,5 @@ def test_render_on_a_local_ray_instance_writes_the_same_bytes_as_worker_processe
     assert res.returncode == 0, res.stderr
     assert "Started a local Ray instance" in res.stderr
     produced = _files(local / "data" / "renders")
-    assert len(produced) > 20 and produced == _files(ray / "data" / "renders")
+    assert {"images.parquet", "views.parquet", "sheets/box_000.png"} <= set(produced)
+    assert produced == _files(ray / "data" / "renders")

@@ -1,9 +1,9 @@
 import numpy as np
 import pyarrow as pa
 import torch
-from PIL import Image
 
-from pipeline.core import tables
+from pipeline.core import tables, views
+from pipeline.core.views import decode_labels, read_pngs
 from pipeline.model.data import crop_box, load_grasp_views, project
 
 
@@ -20,19 +20,22 @@ def _one_view(tmp_path, box=(40, 20, 56, 44)) -> pa.Table:
     image, mask = np.full((64, 64, 3), 255, np.uint8), np.zeros((64, 64), np.uint8)
     image[y0:y1, x0:x1] = (255, 0, 0)
     mask[y0:y1, x0:x1] = 2
-    Image.fromarray(image).save(tmp_path / "v_rgb.png")
-    Image.fromarray(mask).save(tmp_path / "v_mask.png")
-    row = {"view_id": "v", "kind": "grasp", "object_id": "o", "grasp_id": "g", "pose_id": None, "split": "train",
-           "image_path": "v_rgb.png", "depth_path": "v_depth.png", "mask_path": "v_mask.png", "width": 64,
-           "height": 64, "intrinsics": [80.0, 80.0, 32.0, 32.0], "camera_to_world": np.eye(4).reshape(16)}
+    pngs = {"image": views.rgb_png(image), "depth": views.depth_png(np.zeros((64, 64))),
+            "mask": views.labels_png(mask)}
+    ids = {"view_id": "v", "kind": "grasp", "object_id": "o", "grasp_id": "g", "split": "train"}
+    views.write_images([ids | {k: {"bytes": v, "path": f"o/v_{k}.png"} for k, v in pngs.items()}],
+                       tmp_path / "images.parquet")
+    row = ids | {"pose_id": None, "images_file": "images.parquet", "width": 64, "height": 64,
+                 "intrinsics": [80.0, 80.0, 32.0, 32.0], "camera_to_world": np.eye(4).reshape(16)}
     return tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, [row]))
 
 
 def test_a_cropped_view_keeps_its_camera_consistent_with_its_pixels(tmp_path):
-    views = _one_view(tmp_path)
-    assert crop_box(np.asarray(Image.open(tmp_path / "v_mask.png")), 0.0) == (36.0, 20.0, 24.0)  # 16 x 24 box
-    whole = load_grasp_views(views, ["g"], 32, tmp_path)
-    crop = load_grasp_views(views, ["g"], 32, tmp_path, crop_margin=0.25)
+    table = _one_view(tmp_path)
+    mask = read_pngs(table.to_pylist(), tmp_path, "mask")[0]
+    assert crop_box(decode_labels(mask), 0.0) == (36.0, 20.0, 24.0)  # 16 x 24 box
+    whole = load_grasp_views(table, ["g"], 32, tmp_path)
+    crop = load_grasp_views(table, ["g"], 32, tmp_path, crop_margin=0.25)
     point = torch.tensor([[[48.0 - 32, 32.0 - 32, 80.0]]]) / 80  # seen at the box's centre, pixel (48, 32)
     for v, expected in ((whole, (24.0, 16.0)), (crop, (16.0, 16.0))):
         uvw = v.Ks["g"][0] @ point[0, 0]

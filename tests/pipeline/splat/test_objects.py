@@ -4,6 +4,7 @@ import pytest
 from pipeline.core import tables
 from pipeline.core.meshes import load_object_mesh
 from pipeline.objects.catalog import write_catalog
+from pipeline.render.records import pack_views
 from pipeline.render.renderer import OBJECT, Renderer, object_mesh
 from pipeline.render.views import RenderSettings, render_object_views
 from pipeline.splat import objects as fit_mod
@@ -28,10 +29,10 @@ def rendered(tmp_path_factory, open_hand):
             mesh = load_object_mesh(obj, root)
             renderer.set_mesh(OBJECT, object_mesh(mesh, np.asarray(obj["base_color"])))
             rows += render_object_views(renderer, obj["object_id"], np.asarray(mesh.vertices),
-                                        RenderSettings(size=32, object_views=8, heldout_every=4), root / "img", root)
+                                        RenderSettings(size=32, object_views=8, heldout_every=4))
     finally:
         renderer.close()
-    return root, objects, tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, rows))
+    return root, objects, pack_views(rows, root / "images.parquet", root)
 
 
 def test_fits_write_plys_sheets_and_the_table(rendered, tmp_path):

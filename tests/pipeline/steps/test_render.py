@@ -1,12 +1,13 @@
 import hashlib
 from pathlib import Path
 
+import datasets
 import numpy as np
 import pyarrow as pa
-from PIL import Image
 
 from pipeline.core import camera
-from pipeline.core.views import read_depth
+from pipeline.core.rejects import display_path
+from pipeline.core.views import decode_depth, decode_labels, decode_rgb, read_pngs
 from pipeline.render.views import RenderSettings
 from pipeline.steps.render import render_dataset
 
@@ -19,7 +20,7 @@ def _render(one_object_dataset, open_hand, out: Path, objects=None):
                           out, root)
 
 
-def test_views_table_and_files(one_object_dataset, open_hand, tmp_path):
+def test_views_table_and_packed_images(one_object_dataset, open_hand, tmp_path):
     views, poses, rejects = _render(one_object_dataset, open_hand, tmp_path)
     root = one_object_dataset[0]
     assert rejects.num_rows == 0
@@ -29,17 +30,32 @@ def test_views_table_and_files(one_object_dataset, open_hand, tmp_path):
     assert len({tuple(c) for c in inputs.camera_to_world}) == SETTINGS.input_views  # each from its own camera
     assert poses.column("source").to_pylist() == ["open", "grasp", "random", "random"]
     assert poses.column("split").to_pylist() == ["train", "train", "train", "test"]
-    hand_view = views.to_pandas().query("kind == 'hand'").iloc[0]
-    assert set(np.unique(np.asarray(Image.open(root / hand_view.mask_path)))) == {0, 2}
     assert views.to_pandas().query("kind == 'object'").split.tolist().count("test") == 2
-    row = views.to_pylist()[0]
-    rgb = np.asarray(Image.open(root / row["image_path"]))
-    labels = np.asarray(Image.open(root / row["mask_path"]))
-    depth = read_depth(root / row["depth_path"])
+    rows = views.to_pylist()
+    hand_view = next(r for r in rows if r["kind"] == "hand")
+    assert set(np.unique(decode_labels(read_pngs([hand_view], root, "mask")[0]))) == {0, 2}
+    rgb, = read_pngs(rows[:1], root)
+    labels, = read_pngs(rows[:1], root, "mask")
+    depth, = read_pngs(rows[:1], root, "depth")
+    rgb, labels, depth = decode_rgb(rgb), decode_labels(labels), decode_depth(depth)
     assert rgb.shape == (64, 64, 3) and labels.shape == depth.shape == (64, 64)
     np.testing.assert_array_equal(labels == 0, depth == 0)
-    grasp_view = views.to_pandas().query("kind == 'grasp'").iloc[0]
-    assert 2 in np.asarray(Image.open(root / grasp_view.mask_path))  # the hand is there
+    grasp_view = next(r for r in rows if r["kind"] == "grasp")
+    assert 2 in decode_labels(read_pngs([grasp_view], root, "mask")[0])  # the hand is there
+    assert {r["images_file"] for r in rows} == {display_path(tmp_path / "images.parquet", root)}
+    assert not list(tmp_path.rglob("*_rgb.png"))  # one Parquet file, not a file per image
+
+
+def test_the_images_load_with_hugging_face_datasets(one_object_dataset, open_hand, tmp_path):
+    views, _, _ = _render(one_object_dataset, open_hand, tmp_path)
+    loaded = datasets.load_dataset("parquet", data_files=str(tmp_path / "images.parquet"), split="train",
+                                   cache_dir=str(tmp_path / "hf_cache"))
+    assert loaded.num_rows == views.num_rows
+    assert all(isinstance(loaded.features[c], datasets.Image) for c in ("image", "depth", "mask"))
+    first = loaded[0]
+    row = next(r for r in views.to_pylist() if r["view_id"] == first["view_id"])
+    np.testing.assert_array_equal(np.asarray(first["image"]), decode_rgb(read_pngs([row], one_object_dataset[0])[0]))
+    assert first["depth"].mode == "I;16" and first["image"].size == (64, 64)
 
 
 def test_hand_starts_in_the_bottom_right_quadrant_of_the_input_image(one_object_dataset, open_hand, tmp_path):
@@ -60,8 +76,8 @@ def test_same_params_give_same_bytes(one_object_dataset, open_hand, tmp_path):
     for run in ("a", "b"):
         _render(one_object_dataset, open_hand, tmp_path / run)
         digests.append({p.relative_to(tmp_path / run).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
-                        for p in sorted((tmp_path / run).rglob("*.png"))})
-    assert digests[0] == digests[1] and len(digests[0]) == 3 * (14 + 8) + 1  # views and the object's sheet
+                        for p in sorted((tmp_path / run).rglob("*")) if p.is_file()})
+    assert digests[0] == digests[1] and set(digests[0]) == {"images.parquet", "sheets/box_000.png"}
 
 
 def test_a_broken_mesh_lands_in_rejects(one_object_dataset, open_hand, tmp_path):
@@ -84,5 +100,6 @@ def test_worker_processes_give_the_same_views(one_object_dataset, open_hand, tmp
     two = render_dataset(objects, t.grasps, t.sequences, open_hand, SETTINGS, tmp_path / "two", root, workers=2)[0]
     assert set(one.column("object_id").to_pylist()) == {None, "box_000", "box_copy"}
     assert one.column("view_id").to_pylist() == two.column("view_id").to_pylist()
+    assert (tmp_path / "one" / "images.parquet").read_bytes() == (tmp_path / "two" / "images.parquet").read_bytes()
     for a, b in zip(sorted((tmp_path / "one").rglob("*.png")), sorted((tmp_path / "two").rglob("*.png")), strict=True):
         assert a.read_bytes() == b.read_bytes()
