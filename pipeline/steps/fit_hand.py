@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import logging
 from pathlib import Path
 
@@ -51,17 +52,19 @@ def grasp_check(asset: HandAsset, hand: Gaussians, grasps: pa.Table, views: pa.T
     rows, pairs = [], []
     grasp_views = sorted((r for r in views.to_pylist() if r["kind"] == "grasp" and r["object_id"] in models),
                          key=lambda r: r["view_id"])
-    for r in grasp_views:
-        g = by_grasp[r["grasp_id"]]
-        target, _ = load_views([r], base)
-        out = render_scene(hand, layer, faces, _t(g, "hand_rot"), _t(g, "hand_pose"), _t(g, "betas"),
-                           _t(g, "hand_trans"), [models[r["object_id"]]], None, target.viewmats[None],
-                           target.Ks[None], *target.size, torch.ones(3), backend)
-        rgb = out.rgb[0].clamp(0, 1)
-        rows.append({"view_id": r["view_id"], "object_id": r["object_id"], "grasp_id": r["grasp_id"],
-                     "psnr": float(psnr(rgb, target.images)[0]), "ssim": float(ssim(rgb, target.images)[0])})
-        if len(pairs) < 4 and r["view_id"].endswith("-00"):
-            pairs.append((target.images[0].numpy(), rgb[0].numpy()))
+    for _, run in itertools.groupby(grasp_views, key=lambda r: r["grasp_id"]):
+        run = list(run)
+        targets, _ = load_views(run, base)  # a grasp's views in one read of their row groups
+        for k, r in enumerate(run):
+            g, one = by_grasp[r["grasp_id"]], slice(k, k + 1)
+            out = render_scene(hand, layer, faces, _t(g, "hand_rot"), _t(g, "hand_pose"), _t(g, "betas"),
+                               _t(g, "hand_trans"), [models[r["object_id"]]], None, targets.viewmats[one][None],
+                               targets.Ks[one][None], *targets.size, torch.ones(3), backend)
+            rgb, target = out.rgb[0].clamp(0, 1), targets.images[one]
+            rows.append({"view_id": r["view_id"], "object_id": r["object_id"], "grasp_id": r["grasp_id"],
+                         "psnr": float(psnr(rgb, target)[0]), "ssim": float(ssim(rgb, target)[0])})
+            if len(pairs) < 4 and r["view_id"].endswith("-00"):
+                pairs.append((target[0].numpy(), rgb[0].numpy()))
     return tables.build_table(tables.GRASP_CHECK, tables.rows_to_columns(tables.GRASP_CHECK, rows)), pairs
 
 
