@@ -9,6 +9,8 @@ import hashlib
 import io
 import json
 import logging
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -108,10 +110,30 @@ def train(model: GraspRegressor, e: Examples, inputs: Tensor, scene: Scene | Non
     """Train model on examples e (inputs: images, or backbone features when cached), resuming from checkpoint
     when it holds an earlier run with the same settings; returns one dict of mean loss terms (and validation
     errors) per epoch and the epoch kept: the one with the lowest validation MJE (the last without val), whose
-    weights model holds on return.
+    weights model holds on return. It runs with torch's deterministic algorithms: with two or more CPU threads
+    the photometric variants' bytes otherwise differ from run to run.
 
     With several ranks (torchrun), each takes its share of every epoch, in batches of batch_size, and only
     rank 0 logs and writes the checkpoint."""
+    with deterministic_algorithms():
+        return _train(model, e, inputs, scene, layer, s, checkpoint, live, cached, world, val)
+
+
+@contextmanager
+def deterministic_algorithms() -> Iterator[None]:
+    """Torch's deterministic algorithms for the block (warning where an op has none), the caller's mode after."""
+    enabled = torch.are_deterministic_algorithms_enabled()
+    warn_only = torch.is_deterministic_algorithms_warn_only_enabled()
+    torch.use_deterministic_algorithms(True, warn_only=True)
+    try:
+        yield
+    finally:
+        torch.use_deterministic_algorithms(enabled, warn_only=warn_only)
+
+
+def _train(model: GraspRegressor, e: Examples, inputs: Tensor, scene: Scene | None, layer: HandLayer,
+           s: TrainSettings, checkpoint: Path, live, cached: bool, world: World,
+           val: Validation | None) -> tuple[list[dict], int]:
     torch.manual_seed(s.seed)
     loop = _Loop(model, wrap(model, world), e, inputs, scene, layer, s, cached, _generators(s.seed),
                  live if world.is_main else None)

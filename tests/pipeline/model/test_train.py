@@ -84,3 +84,21 @@ def test_translation_is_de_normalised_with_training_statistics():
     with torch.no_grad():
         p = model(e.images[:2])
     torch.testing.assert_close(p.transl, p.transl_norm * model.transl_std + model.transl_mean)
+
+
+class _ModeProbe(_Interrupt):
+    """A stand-in for dvclive's Live that records whether torch's deterministic algorithms are on at each step."""
+
+    def __init__(self) -> None:
+        super().__init__(after=-1)
+        self.modes: set[bool] = set()
+
+    def next_step(self) -> None:
+        self.modes.add(torch.are_deterministic_algorithms_enabled())
+
+
+def test_training_runs_with_deterministic_algorithms_and_restores_the_callers_mode(tmp_path, open_hand):
+    e, probe = _examples(), _ModeProbe()
+    train(_model(e)[0], e, e.images, None, HandLayer(open_hand), TrainSettings(epochs=1, batch_size=4,
+          photometric=False), tmp_path / "ckpt.pt", live=probe)
+    assert probe.modes == {True} and not torch.are_deterministic_algorithms_enabled()
