@@ -21,6 +21,7 @@ synthesize:
   mesh_units: auto              # auto | m | cm | mm, for mesh_root
   attempts: 5                   # grasp attempts per object, each from its own approach direction
   retries: 7                    # a failed attempt is retried from other directions this many times
+  min_grasps: 1                 # fewer passing: more attempts from unused directions, then the object is rejected
   steps: 200                    # optimiser steps per grasp
   simulated_check: hold         # keep only grasps the MANO-capsule hand passes in MuJoCo: hold | contact | none
   workers: 2                    # local worker processes (one torch thread each); 1 grasps in-process

@@ -32,6 +32,7 @@ synthesize:
   mesh_units: auto
   attempts: 6
   retries: 5
+  min_grasps: 5
   steps: 200
   simulated_check: hold
   workers: 2

@@ -3,8 +3,9 @@
 synthesize:
   num_objects: 100              # ten of each of the ten families
   families: [box, cylinder, bottle, mug, sphere, torus, pot, bowl, spray, roundbox]
-  attempts: 6                   # at least five grasps on most objects after the hold check
+  attempts: 6                   # up to six grasps per object after the hold check
   retries: 5
+  min_grasps: 5                 # more attempts below five; an object still short is rejected
 render:
   object_views: 48              # enough for fits above 30 dB held-out PSNR at 400 steps
   grasp_views: 4

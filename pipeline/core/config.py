@@ -47,6 +47,7 @@ class Synthesize:
     mesh_units: Units
     attempts: int
     retries: int
+    min_grasps: int
     steps: int
     simulated_check: Literal["hold", "contact", "none"]
     workers: int

@@ -112,7 +112,8 @@ GRASP_TRIES = _schema("grasp_tries", "One row per optimised grasp of the synthes
     _f("hand_rot", vec(3), "MANO global orientation in the object frame, axis-angle", "rad"),
     _f("hand_pose", vec(45), "absolute MANO joint rotations (flat hand mean), axis-angle", "rad"),
     _f("hand_trans", vec(3), "MANO translation in the object frame", "m"),
-    _f("sequence_file", pa.string(), "the written mano_<k>.npy for a passing final try, else empty"),
+    _f("sequence_file", pa.string(), "the written mano_<k>.npy for a passing final try, else empty (also when the "
+       "object had fewer passing grasps than synthesize.min_grasps)"),
     _f("input_camera", vec(16), "canonical input camera, camera-to-world row-major, OpenCV axes, world frame "
        "of the sequence; the hand enters from the bottom right; NaN for tries that were not written", "m"),
 ], ["object_id", "attempt", "try_index"])

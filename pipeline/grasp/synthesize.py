@@ -1,4 +1,5 @@
-"""Five grasp attempts per object, retried from other approach directions until they pass."""
+"""Five grasp attempts per object, retried from other approach directions until they pass, with more attempts
+while fewer than the minimum have passed."""
 
 from __future__ import annotations
 
@@ -21,10 +22,11 @@ log = logging.getLogger("grasplat.synthesize")
 
 @dataclass(frozen=True)
 class SynthSettings:
-    """How many attempts, how often each is retried, and the optimiser settings."""
+    """How many attempts, how often each is retried, the passing grasps an object needs, the optimiser settings."""
 
     attempts: int = 5
     retries: int = 7  # each failed attempt is tried again this many times from other directions
+    min_grasps: int = 1  # while fewer have passed, one more attempt per missing grasp, from unused directions
     candidates: int = 64  # approach directions considered before giving up
     grasp: GraspSettings = field(default_factory=GraspSettings)
     validate: Callable[["Try"], str | None] | None = None  # e.g. a physics trial: a failure reason, or None
@@ -74,7 +76,8 @@ def _validated(t: Try, validate: Callable[[Try], str | None] | None) -> Try:
 
 
 def synthesize_grasps(model: GraspModel, surface: ObjectSurface, table_z: float, settings: SynthSettings) -> list[Try]:
-    """Every try, in order; each attempt slot ends with a passing try or after its retries."""
+    """Every try, in order; each attempt slot ends with a passing try or after its retries, and new slots open while
+    fewer than min_grasps have passed and unused directions remain."""
     pending = list(range(1, settings.attempts + 1))
     tries = {a: 0 for a in pending}
     source = placements(model, surface, table_z, settings.candidates)
@@ -95,7 +98,18 @@ def synthesize_grasps(model: GraspModel, surface: ObjectSurface, table_z: float,
             log.debug("attempt %d try %d: %s", t.attempt, t.try_index, describe(t.quality))
             if t.quality.passed or tries[t.attempt] > settings.retries:
                 pending.remove(t.attempt)
+        if not pending:
+            pending = _extra_slots(done, tries, settings.min_grasps)
     return done
+
+
+def _extra_slots(done: list[Try], tries: dict[int, int], min_grasps: int) -> list[int]:
+    """New attempt slots (registered in tries), one per passing grasp still missing to reach min_grasps."""
+    missing = min_grasps - sum(t.quality.passed for t in done)
+    first = max(tries) + 1
+    slots = list(range(first, first + max(0, missing)))
+    tries.update({a: 0 for a in slots})
+    return slots
 
 
 def final_tries(tries: list[Try]) -> list[Try]:

@@ -49,22 +49,27 @@ def _grasp_one(model: GraspModel, obj: GraspObject, folder: Path, settings: Synt
         return [], f"no pinch across the object fits the hand from any of {settings.candidates} approach directions"
     finals = final_tries(tries)
     passing = [t for t in finals if t.quality.passed]
+    kept = passing if len(passing) >= settings.min_grasps else []
     radius = camera.bounding_radius(obj.surface.vertices)
     rows, written = [], {}
-    for k, t in enumerate(passing, start=1):
+    for k, t in enumerate(kept, start=1):
         seq = grasp_sequence(obj.object_id, t.grasp, model.open_pose(), model.asset.hands_mean, model.rest_wrist,
                              t.approach, object_trans)
         path = folder / f"mano_{k}.npy"
         _save_npy(path, seq)
         written[t.attempt] = (display_path(path, base), input_camera(seq, obj.object_id, model.rest_wrist, radius))
     for t in tries:  # a passing try is always the last of its slot
-        seq_file, c2w = written[t.attempt] if t.quality.passed else ("", np.full((4, 4), np.nan))
+        kept_try = t.quality.passed and t.attempt in written
+        seq_file, c2w = written[t.attempt] if kept_try else ("", np.full((4, 4), np.nan))
         rows.append(_try_row(obj.object_id, t, seq_file, c2w))
     if sheet_dir is not None:
         write_contact_sheet(sheet_dir / f"{obj.object_id}.png", model, obj, finals)
     if not passing:
         common = Counter(t.quality.reason for t in finals).most_common(1)[0][0]
         return rows, f"no grasp passed after {len(tries)} tries (most often: {common})"
+    if not kept:
+        return rows, (f"only {len(passing)} grasps passed after {len(tries)} tries, fewer than "
+                      f"synthesize.min_grasps={settings.min_grasps}: no sequence written")
     return rows, None
 
 

@@ -73,3 +73,38 @@ def test_an_object_too_large_is_rejected_with_a_reason(tmp_path, model):
     tries = synthesize_dataset(tmp_path, model, SynthSettings(attempts=1, candidates=8), tmp_path, rejects)
     assert tries.num_rows == 0
     assert rejects.rows[0][1] == "crate" and "no pinch across the object fits the hand" in rejects.rows[0][3]
+
+
+def test_attempts_are_added_until_min_grasps_have_passed(model):
+    surface = _surface("box_000")
+    tries = synthesize_grasps(model, surface, float(surface.vertices[:, 2].min()),
+                              SynthSettings(attempts=1, min_grasps=3))
+    finals = final_tries(tries)
+    assert [t.attempt for t in finals] == [1, 2, 3] and all(t.quality.passed for t in finals)
+    assert len({t.candidate for t in tries}) == len(tries)  # every try from its own direction
+
+
+def test_an_object_with_fewer_than_min_grasps_is_rejected_without_sequences(tmp_path, model):
+    from pipeline.core.rejects import Rejects
+    from pipeline.steps.synthesize import synthesize_dataset
+
+    folder = tmp_path / "object_dataset" / "large" / "box_000"
+    folder.mkdir(parents=True)
+    mesh, _ = generate_object("box_000", 0, 16)
+    trimesh.Trimesh(mesh.vertices, mesh.faces).export(folder / "box_000.obj")
+    seen = []
+
+    def only_the_first(obj):
+        def check(t):
+            seen.append(t)
+            return None if len(seen) == 1 else "dropped in the trial"
+        return check
+
+    rejects = Rejects("synthesize")
+    settings = SynthSettings(attempts=2, retries=0, candidates=8, min_grasps=3)
+    tries = synthesize_dataset(tmp_path, model, settings, tmp_path, rejects, validator=only_the_first)
+    assert sum(tries.column("passed").to_pylist()) == 1 and tries.num_rows > 3  # extra attempts were made
+    assert set(tries.column("sequence_file").to_pylist()) == {""}
+    assert not list((tmp_path / "mano_dataset_1").rglob("*.npy"))
+    assert rejects.rows[0][1] == "box_000" and "only 1 grasps passed" in rejects.rows[0][3]
+    assert "synthesize.min_grasps=3" in rejects.rows[0][3]
