@@ -14,21 +14,15 @@ from pipeline.hand.asset import HandAsset, HandAssetError, load_npz, save_npz
 MANO_TIP_VERTICES = (745, 317, 444, 556, 673)  # thumb, index, middle, ring, pinky (manopth's choice)
 
 
-class _ChumpyArray:
+class _ChumpyArray(safe_pickle.StandIn):
     """Stand-in for chumpy.ch.Ch: keeps the pickled state, whose 'x' is the array."""
 
-    def __setstate__(self, state: dict) -> None:
-        self.state = state
 
-
-class _SparseCSC:
+class _SparseCSC(safe_pickle.StandIn):
     """Stand-in for scipy's csc_matrix: keeps data, indices, indptr and shape."""
 
-    def __setstate__(self, state: dict) -> None:
-        self.state = state
 
-
-def _reconstructor(cls: type, base: type, state: Any) -> Any:
+def _reconstructor(cls: Any, base: Any, state: Any) -> Any:
     if cls not in (_ChumpyArray, _SparseCSC) or base is not object:
         raise safe_pickle.UnsafePickleError(f"refused to rebuild {cls!r}")
     return object.__new__(cls)
@@ -43,29 +37,55 @@ _MANO_GLOBALS = {
 }
 
 
+MAX_SPARSE_CELLS = 10_000_000  # a dense J_regressor of MANO is 16 x 778
+
+
 def _plain(value: Any, key: str) -> Any:
     """Replace stand-ins by dense numpy arrays."""
     if isinstance(value, _ChumpyArray):
-        if "x" not in value.state:
+        if not isinstance(value.state, dict) or "x" not in value.state:
             raise HandAssetError(f"chumpy object '{key}' has no array value")
         return np.asarray(value.state["x"])
     if isinstance(value, _SparseCSC):
-        st = value.state
-        shape = tuple(st.get("_shape", st.get("shape", ())))
-        data, indices, indptr = (np.asarray(st[k]) for k in ("data", "indices", "indptr"))
-        dense = np.zeros(shape)
-        cols = np.repeat(np.arange(shape[1]), np.diff(indptr))
-        np.add.at(dense, (indices, cols), data)
-        return dense
+        return _dense(value.state, key)
     return value
 
 
+def _dense(st: Any, key: str) -> np.ndarray:
+    """A pickled csc_matrix's state as a dense array, once its shape and indices are checked."""
+    if not isinstance(st, dict) or not {"data", "indices", "indptr"} <= set(st):
+        raise HandAssetError(f"sparse matrix '{key}' lacks data, indices or indptr")
+    shape = st.get("_shape", st.get("shape"))
+    if not (isinstance(shape, tuple) and len(shape) == 2 and all(isinstance(n, int) and n >= 0 for n in shape)
+            and shape[0] * shape[1] <= MAX_SPARSE_CELLS):
+        raise HandAssetError(f"sparse matrix '{key}' declares shape {shape!r} (two sizes, at most "
+                             f"{MAX_SPARSE_CELLS} cells)")
+    data, indices, indptr = (np.asarray(st[k]).reshape(-1) for k in ("data", "indices", "indptr"))
+    ok = (len(indptr) == shape[1] + 1 and len(indices) == len(data) and indptr[0] == 0
+          and indptr[-1] == len(data) and bool(np.all(np.diff(indptr) >= 0))
+          and bool(np.all((indices >= 0) & (indices < shape[0]))))
+    if not ok:
+        raise HandAssetError(f"sparse matrix '{key}': indices or indptr do not fit its shape {shape}")
+    dense = np.zeros(shape)
+    cols = np.repeat(np.arange(shape[1]), np.diff(indptr))
+    np.add.at(dense, (indices.astype(np.int64), cols), data.astype(np.float64))
+    return dense
+
+
 def read_mano_pickle(path: Path) -> dict[str, Any]:
-    """The MANO pickle's entries as plain numpy arrays and strings."""
-    raw = safe_pickle.loads(Path(path).read_bytes(), _MANO_GLOBALS, encoding="latin1")
+    """The MANO pickle's entries as plain numpy arrays and strings; any refusal or corruption names the file."""
+    try:
+        raw = safe_pickle.loads(Path(path).read_bytes(), _MANO_GLOBALS, encoding="latin1")
+    except safe_pickle.UnsafePickleError as exc:
+        raise HandAssetError(f"{path}: unsafe pickle: {exc}") from None
+    except Exception as exc:  # truncated, empty or text files fail inside pickle in many ways
+        raise HandAssetError(f"{path}: not a readable pickle ({type(exc).__name__}: {exc})".splitlines()[0]) from None
     if not isinstance(raw, dict):
         raise HandAssetError(f"{path}: expected a dict of model arrays, found {type(raw).__name__}")
-    return {str(k): _plain(v, str(k)) for k, v in raw.items()}
+    try:
+        return {str(k): _plain(v, str(k)) for k, v in raw.items()}
+    except HandAssetError as exc:
+        raise HandAssetError(f"{path}: {exc}") from None
 
 
 def mano_asset(data: dict[str, Any], name: str) -> HandAsset:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copyreg
 import pickle
 import sys
 import types
@@ -23,6 +24,16 @@ class Ch:
 
 
 Ch.__module__ = "chumpy.ch"
+
+
+class SparseState:
+    """Pickles as scipy's csc_matrix with the given state, which scipy itself would not build."""
+
+    def __init__(self, state: dict) -> None:
+        self.state = state
+
+    def __reduce__(self) -> tuple:
+        return (copyreg._reconstructor, (scipy.sparse.csc_matrix, object, None), self.state)
 
 
 def mano_like_dict(asset) -> dict:

@@ -1,14 +1,15 @@
 import os
 import pickle
+import re
 
 import numpy as np
 import pytest
 import torch
 
-from pipeline.core.safe_pickle import UnsafePickleError
 from pipeline.hand import HandLayer, load_hand
 from pipeline.hand.asset import HandAssetError
-from tests.pipeline.hand.mano_like_pickle import mano_like_dict, write_mano_like_pickle
+from tests.pipeline.core.hostile_pickles import HOSTILE
+from tests.pipeline.hand.mano_like_pickle import SparseState, mano_like_dict, write_mano_like_pickle
 
 
 @pytest.fixture
@@ -41,7 +42,7 @@ def test_foreign_class_is_refused(tmp_path, open_hand):
     data = mano_like_dict(open_hand)
     data["trap"] = _Exploit()
     path = write_mano_like_pickle(data, tmp_path / "evil.pkl")
-    with pytest.raises(UnsafePickleError, match="posix.system|os.system"):
+    with pytest.raises(HandAssetError, match=rf"^{re.escape(str(path))}: unsafe pickle: .*(posix|os)\.system"):
         load_hand(path)
 
 
@@ -78,3 +79,38 @@ def test_plain_pickle_of_a_non_dict_is_rejected(tmp_path):
     path.write_bytes(pickle.dumps([1, 2, 3], protocol=2))
     with pytest.raises(HandAssetError, match="dict"):
         load_hand(path)
+
+
+@pytest.mark.parametrize("name", ["object_payload_short", "object_field_over_int", "shape_past_payload"])
+def test_memory_unsafe_arrays_in_a_mano_file_are_refused_naming_it(tmp_path, open_hand, name):
+    data = mano_like_dict(open_hand)
+    data["weights"] = HOSTILE[name][0]
+    path = write_mano_like_pickle(data, tmp_path / "MANO_RIGHT.pkl")
+    expected = rf"^{re.escape(str(path))}: unsafe pickle: .*{re.escape(HOSTILE[name][1])}"
+    with pytest.raises(HandAssetError, match=expected):
+        load_hand(path)
+
+
+@pytest.mark.parametrize("content", [b"", b"hello, this is text\n", "truncated"])
+def test_empty_text_and_truncated_mano_files_are_named_in_one_line(tmp_path, mano_pkl, content):
+    path = tmp_path / "broken.pkl"
+    path.write_bytes(mano_pkl.read_bytes()[:5000] if content == "truncated" else content)
+    with pytest.raises(HandAssetError, match=rf"^{re.escape(str(path))}: not a readable pickle") as err:
+        load_hand(path)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("change, fragment", [
+    (lambda st: st["indices"].__setitem__(0, -1), "indices or indptr"),
+    (lambda st: st["indices"].__setitem__(0, 16), "indices or indptr"),
+    (lambda st: st.__setitem__("_shape", (10**6, 10**6)), "declares shape"),
+    (lambda st: st.__setitem__("indptr", st["indptr"][:-1]), "indices or indptr"),
+])
+def test_sparse_regressor_indices_and_shape_are_checked(tmp_path, open_hand, change, fragment):
+    data = mano_like_dict(open_hand)
+    matrix = data["J_regressor"]
+    state = {"data": matrix.data, "indices": matrix.indices.copy(), "indptr": matrix.indptr, "_shape": matrix.shape}
+    change(state)
+    data["J_regressor"] = SparseState(state)
+    with pytest.raises(HandAssetError, match=f"J_regressor.*{fragment}"):
+        load_hand(write_mano_like_pickle(data, tmp_path / "MANO_RIGHT.pkl"))

@@ -138,3 +138,23 @@ def test_split_is_stable_and_about_80_20():
 def test_missing_root_is_a_clear_error(tmp_path, open_hand):
     with pytest.raises(FileNotFoundError, match="GraspXL root"):
         _run(tmp_path / "nope", open_hand, tmp_path)
+
+
+def test_hostile_pickled_sequences_are_rejected_by_name_and_the_good_one_kept(tmp_path, open_hand):
+    from tests.pipeline.core.hostile_pickles import HOSTILE
+    from tests.pipeline.ingest.corpus import add_object
+
+    add_object(tmp_path, "good_a")
+    save_sequence(tmp_path, "good_a", 1, sequence_dict("good_a"))
+    names = sorted(HOSTILE)
+    for k, name in enumerate(names, start=2):
+        data = sequence_dict("good_a")
+        data["right_hand"]["trans"] = HOSTILE[name][0]
+        save_sequence(tmp_path, "good_a", k, data)
+    r = _run(tmp_path, open_hand, tmp_path)
+    assert r.grasps.column("sequence_id").to_pylist() == ["good_a/mano_dataset_1/1"]
+    rejects = {row["item"]: row for row in r.rejects.to_pylist()}
+    for k, name in enumerate(names, start=2):
+        row = rejects[f"good_a/mano_dataset_1/{k}"]
+        assert row["file"].endswith(f"good_a/mano_{k}.npy") and "unsafe pickle" in row["reason"], name
+        assert HOSTILE[name][1] in row["reason"], name
