@@ -33,6 +33,12 @@ ingest:
   lift_threshold_m: 0.005       # grasp frame: first frame the object has risen this much
   test_fraction: 0.2            # share of objects in the test split (stable hash of the id)
   val_fraction: 0.3             # share of the other objects in the validation split (every choice is made on it)
+  max_file_mb: 128              # larger mesh or sequence files are rejected before they are opened
+  max_frames: 100000            # frames per sequence (GraspXL's hold a few hundred)
+  max_faces: 2000000            # faces per mesh (YCB's google_512k holds 512k)
+  max_extent_m: 5.0             # an object's largest side after unit scaling
+  max_translation_m: 100.0      # |hand or object translation| in any frame
+  max_angle_rad: 12.6           # |axis-angle component| of any rotation (4 pi)
   out_dir: data/tables
 render:
   tables_dir: data/tables       # ingest's tables (objects, grasps, sequences)

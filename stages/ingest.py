@@ -8,7 +8,9 @@ from pathlib import Path
 
 from pipeline.core import tables
 from pipeline.core.cli import stage_params
+from pipeline.core.settings import pick
 from pipeline.hand import HandAssetError, load_hand
+from pipeline.ingest.inputs import InputLimits
 from pipeline.steps.ingest import ingest
 
 log = logging.getLogger("grasplat.ingest")
@@ -21,7 +23,8 @@ def main(argv: list[str] | None = None) -> None:
         hand = load_hand(hand_params.model, cache=hand_params.cache_npz)
         result = ingest(Path(section.graspxl_root) if section.graspxl_root else None, section.graspxl_convention,
                         Path(section.ycb_root) if section.ycb_root else None, section.ycb_units, hand,
-                        section.lift_threshold_m, section.test_fraction, Path.cwd(), section.val_fraction)
+                        section.lift_threshold_m, section.test_fraction, Path.cwd(), section.val_fraction,
+                        pick(InputLimits, section))
     except (FileNotFoundError, ValueError, HandAssetError) as exc:
         raise SystemExit(f"ingest failed: {exc}") from None
     for name in ("objects", "sequences", "grasps", "rejects"):

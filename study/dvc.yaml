@@ -14,6 +14,7 @@ stages:
     - ../pipeline/hand
     - ../pipeline/ingest/__init__.py
     - ../pipeline/ingest/graspxl.py
+    - ../pipeline/ingest/inputs.py
     - ../pipeline/ingest/ycb.py
     - ../pipeline/objects
     - ../pipeline/render/__init__.py

@@ -44,6 +44,12 @@ ingest:
   lift_threshold_m: 0.005
   test_fraction: 0.2
   val_fraction: 0.3
+  max_file_mb: 128
+  max_frames: 100000
+  max_faces: 2000000
+  max_extent_m: 5.0
+  max_translation_m: 100.0
+  max_angle_rad: 12.6
   out_dir: data/tables
 render:
   tables_dir: data/tables

@@ -62,6 +62,12 @@ class Ingest:
     lift_threshold_m: float
     test_fraction: float
     val_fraction: float
+    max_file_mb: float
+    max_frames: int
+    max_faces: int
+    max_extent_m: float
+    max_translation_m: float
+    max_angle_rad: float
     out_dir: Path
 
 

@@ -18,6 +18,7 @@ from pipeline.core.rejects import Rejects, display_path
 from pipeline.hand.asset import HandAsset
 from pipeline.hand.frames import hand_in_object_frame
 from pipeline.ingest import grasps, graspxl, ycb
+from pipeline.ingest.inputs import DEFAULT_LIMITS, InputLimits, file_problem, range_problem
 
 log = logging.getLogger("grasplat.ingest")
 GRASP_RULE = "first frame at which the object's height exceeds its height at frame 0 by lift_threshold_m"
@@ -53,8 +54,31 @@ def _object_row(object_id: str, info: meshes.MeshInfo, source: str, size_class: 
             "textured": info.textured, "base_color": info.base_color, "mesh_sha256": info.sha256}
 
 
+def load_checked_mesh(path: Path, object_id: str, root: Path, limits: InputLimits) -> meshes.MeshInfo:
+    """One object's mesh, checked before it is opened and after; any failure is a MeshError with the reason."""
+    problem = file_problem(path, root, limits)
+    if problem:
+        raise meshes.MeshError(problem)
+    try:
+        info = meshes.load_mesh(path, object_id)
+    except meshes.MeshError:
+        raise
+    except Exception as exc:  # the per-item boundary: whatever one mesh does to the loader is that mesh's reject
+        raise meshes.MeshError(f"unreadable mesh: {type(exc).__name__}: {exc}".splitlines()[0]) from None
+    if len(info.faces) > limits.max_faces:
+        raise meshes.MeshError(f"{len(info.faces)} faces, over ingest.max_faces={limits.max_faces}")
+    return info
+
+
+def _extent_problem(info: meshes.MeshInfo, scale: float, limits: InputLimits) -> str | None:
+    with np.errstate(over="ignore", invalid="ignore"):  # what overflows float32 is refused just below
+        extents = (np.ptp(info.vertices, axis=0) * scale).astype(np.float32)
+    problem = range_problem(extents, limits.max_extent_m, "max_extent_m", "m")
+    return f"its extent {problem}" if problem else None
+
+
 def read_graspxl_objects(root: Path, test_fraction: float, val_fraction: float, base: Path,
-                         rejects: Rejects) -> list[dict]:
+                         rejects: Rejects, limits: InputLimits = DEFAULT_LIMITS) -> list[dict]:
     """Object rows of a GraspXL-layout root (meshes already in metres and centred)."""
     entries, problems = graspxl.find_objects(root)
     for item, path, reason in problems:
@@ -63,16 +87,20 @@ def read_graspxl_objects(root: Path, test_fraction: float, val_fraction: float, 
     rows = []
     for e in tqdm(entries, desc="objects", unit="obj", disable=None):
         try:
-            info = meshes.load_mesh(e.mesh_path, e.object_id)
+            info = load_checked_mesh(e.mesh_path, e.object_id, root, limits)
         except meshes.MeshError as exc:
             rejects.add("object", e.object_id, display_path(e.mesh_path, base), str(exc))
+            continue
+        if problem := _extent_problem(info, 1.0, limits):
+            rejects.add("object", e.object_id, display_path(e.mesh_path, base), problem)
             continue
         split = split_for(e.object_id, test_fraction, val_fraction)
         rows.append(_object_row(e.object_id, info, source, e.size_class, split, 1.0, np.zeros(3), base, e.mesh_path))
     return rows
 
 
-def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects) -> list[dict]:
+def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects,
+                     limits: InputLimits = DEFAULT_LIMITS) -> list[dict]:
     """Object rows of a YCB-layout root: units detected per collection or given, recentred on the bounding box."""
     entries, problems = ycb.find_ycb(root)
     for item, path, reason in problems:
@@ -80,13 +108,16 @@ def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects) -> li
     loaded = []
     for object_id, path in tqdm(entries, desc="ycb", unit="obj", disable=None):
         try:
-            loaded.append((object_id, path, meshes.load_mesh(path, object_id)))
+            loaded.append((object_id, path, load_checked_mesh(path, object_id, root, limits)))
         except meshes.MeshError as exc:
             rejects.add("object", object_id, display_path(path, base), str(exc))
     scale = meshes.detect_scale([float(np.ptp(i.vertices, axis=0).max()) for _, _, i in loaded], units)
     log.info("YCB units: %g m per file unit (%s)", scale, "given" if units != "auto" else "detected")
     rows = []
     for object_id, path, info in loaded:
+        if problem := _extent_problem(info, scale, limits):
+            rejects.add("object", object_id, display_path(path, base), problem)
+            continue
         center = (info.vertices.max(axis=0) + info.vertices.min(axis=0)) / 2 * scale
         rows.append(_object_row(object_id, info, "ycb", "", "zeroshot", scale, center, base, path))
     return rows
@@ -132,8 +163,24 @@ def _grasp_row(seq_id: str, entry: graspxl.SequenceEntry, seq: graspxl.Sequence,
                                                          radius).reshape(16)}
 
 
+def _read_one(e: graspxl.SequenceEntry, root: Path, convention: str, hand: HandAsset, rest_wrist: np.ndarray,
+              limits: InputLimits) -> graspxl.Sequence:
+    """One checked sequence in the original convention; any failure is a SequenceError with the reason."""
+    problem = file_problem(e.path, root, limits)
+    if problem:
+        raise graspxl.SequenceError(problem)
+    try:
+        return graspxl.to_original_convention(graspxl.read_sequence(e.path, e.object_id, limits), convention,
+                                              hand.hands_mean, rest_wrist)
+    except graspxl.SequenceError:
+        raise
+    except Exception as exc:  # the per-item boundary: whatever one file does to the reader is that file's reject
+        raise graspxl.SequenceError(f"unreadable sequence: {type(exc).__name__}: {exc}".splitlines()[0]) from None
+
+
 def read_sequences(root: Path, objects: dict[str, tuple[str, float]], convention: str, hand: HandAsset,
-                   lift_threshold: float, base: Path, rejects: Rejects) -> _SequenceColumns:
+                   lift_threshold: float, base: Path, rejects: Rejects,
+                   limits: InputLimits = DEFAULT_LIMITS) -> _SequenceColumns:
     """Frames and grasp rows of every usable sequence whose object (id -> split, radius) was ingested."""
     entries, problems = graspxl.find_sequences(root)
     for item, path, reason in problems:
@@ -146,8 +193,7 @@ def read_sequences(root: Path, objects: dict[str, tuple[str, float]], convention
             rejects.add("sequence", item, shown, f"no ingested object '{e.object_id}' for this sequence")
             continue
         try:
-            seq = graspxl.to_original_convention(graspxl.read_sequence(e.path, e.object_id), convention,
-                                                 hand.hands_mean, rest_wrist)
+            seq = _read_one(e, root, convention, hand, rest_wrist, limits)
         except graspxl.SequenceError as exc:
             rejects.add("sequence", item, shown, str(exc))
             continue
@@ -162,24 +208,28 @@ def read_sequences(root: Path, objects: dict[str, tuple[str, float]], convention
 
 
 def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, ycb_units: str, hand: HandAsset,
-           lift_threshold: float, test_fraction: float, base: Path, val_fraction: float = 0.0) -> IngestResult:
-    """Read every input, reject what is broken with a reason, and build the four tables (val_fraction of the
-    objects not in the test split go to the validation split)."""
+           lift_threshold: float, test_fraction: float, base: Path, val_fraction: float = 0.0,
+           limits: InputLimits = DEFAULT_LIMITS) -> IngestResult:
+    """Read every input, reject what is broken or past limits with a reason, and build the four tables
+    (val_fraction of the objects not in the test split go to the validation split)."""
     if convention not in graspxl.CONVENTIONS:
         raise ValueError(f"graspxl convention must be one of {graspxl.CONVENTIONS}, not {convention!r}")
+    if not lift_threshold > 0:
+        raise ValueError(f"ingest.lift_threshold_m must be above 0, not {lift_threshold!r}")
     for name, root in (("GraspXL", graspxl_root), ("YCB", ycb_root)):
         if root and not Path(root).is_dir():
             raise FileNotFoundError(f"{name} root is not a folder: {root}")
     rejects = Rejects("ingest")
-    rows = read_graspxl_objects(graspxl_root, test_fraction, val_fraction, base, rejects) if graspxl_root else []
-    for row in read_ycb_objects(ycb_root, ycb_units, base, rejects) if ycb_root else []:
+    rows = read_graspxl_objects(graspxl_root, test_fraction, val_fraction, base, rejects, limits) \
+        if graspxl_root else []
+    for row in read_ycb_objects(ycb_root, ycb_units, base, rejects, limits) if ycb_root else []:
         if any(r["object_id"] == row["object_id"] for r in rows):
             rejects.add("object", row["object_id"], row["mesh_path"], "duplicate object id")
         else:
             rows.append(row)
     objects = {r["object_id"]: (r["split"], 0.5 * float(np.linalg.norm(r["extents"]))) for r in rows}
-    seqs = read_sequences(graspxl_root, objects, convention, hand, lift_threshold, base, rejects) if graspxl_root \
-        else _SequenceColumns()
+    seqs = read_sequences(graspxl_root, objects, convention, hand, lift_threshold, base, rejects, limits) \
+        if graspxl_root else _SequenceColumns()
     _check_synthesis_hand(graspxl_root, hand)
     hand_meta = {"hand_model": hand.name, "hand_model_sha256": hand.checksum(),
                  "rest_wrist_J0": [round(float(x), 9) for x in hand.rest_joints()[0]]}
