@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import colorsys
 import hashlib
+import io
+import json
 import re
+import struct
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -44,19 +49,45 @@ def fallback_color(object_id: str) -> np.ndarray:
     return np.array(colorsys.hsv_to_rgb(hue, 0.35, 0.8))
 
 
+# Options of an MTL texture statement and how many values each takes (-o, -s and -t take one to three numbers).
+_MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-boost": 1, "-cc": 1, "-clamp": 1, "-imfchan": 1, "-texres": 1,
+                "-bm": 1, "-mm": 2, "-o": 3, "-s": 3, "-t": 3}
+
+
+def map_file_name(statement: str) -> str:
+    """The file name of an MTL texture statement's arguments ('-s 1 1 1 wood.png' -> 'wood.png')."""
+    tokens, i = statement.split(), 0
+    while i < len(tokens) and tokens[i].lower() in _MAP_OPTIONS:
+        most, i = _MAP_OPTIONS[tokens[i].lower()], i + 1
+        if most == 3:
+            taken = 0
+            while taken < 3 and i < len(tokens) - 1 and re.fullmatch(r"[-+]?[\d.]+(e[-+]?\d+)?", tokens[i], re.I):
+                i, taken = i + 1, taken + 1
+        else:
+            i += most
+    return " ".join(tokens[i:])
+
+
+def _inside(folder: Path, base: Path, name: str, label: str) -> Path:
+    """base/name as a regular file inside folder; raises MeshError (label first) when it is missing or outside."""
+    path = base / name.replace("\\", "/")
+    if not path.resolve().is_relative_to(folder.resolve()):
+        raise MeshError(f"{label} lies outside the object's folder")
+    if not path.is_file():
+        raise MeshError(f"{label} is missing")
+    return path
+
+
 def _mtl_textures(obj_path: Path) -> list[Path]:
-    """Diffuse texture files named by the OBJ's material libraries; raises MeshError if one is missing."""
+    """Diffuse texture files named by the OBJ's material libraries, inside the OBJ's folder; raises MeshError
+    if one is missing or lies outside."""
     text = obj_path.read_text(errors="replace")
-    textures = []
+    folder, textures = obj_path.parent, []
     for lib in re.findall(r"^\s*mtllib\s+(.+?)\s*$", text, flags=re.M):
-        mtl = obj_path.parent / lib
-        if not mtl.is_file():
-            raise MeshError(f"material library '{lib}' is missing")
-        for tex in re.findall(r"^\s*map_Kd\s+(?:-\S+\s+\S+\s+)*(.+?)\s*$", mtl.read_text(errors="replace"), flags=re.M):
-            path = mtl.parent / tex.replace("\\", "/")
-            if not path.is_file():
-                raise MeshError(f"texture '{tex}' named in {mtl.name} is missing")
-            textures.append(path)
+        mtl = _inside(folder, folder, lib, f"material library '{lib}'")
+        for statement in re.findall(r"^\s*map_Kd\s+(.+?)\s*$", mtl.read_text(errors="replace"), flags=re.M):
+            name = map_file_name(statement)
+            textures.append(_inside(folder, mtl.parent, name, f"texture '{name}' named in {mtl.name}"))
     return textures
 
 
@@ -73,10 +104,74 @@ def texture_mean(path: Path) -> np.ndarray:
     return np.asarray(small, dtype=np.float64).reshape(-1, 3).mean(axis=0) / 255.0
 
 
-def _as_mesh(path: Path) -> trimesh.Trimesh:
+def _image_size(data: bytes | Path) -> tuple[int, int]:
+    """(width, height) from an image's header alone; (0, 0) when it is not an image PIL knows."""
+    before = Image.MAX_IMAGE_PIXELS
+    Image.MAX_IMAGE_PIXELS = None  # the size is all that is read here; the caller compares it with the cap
+    try:
+        with Image.open(io.BytesIO(data) if isinstance(data, bytes) else data) as img:
+            return img.size
+    except (OSError, SyntaxError, ValueError):
+        return (0, 0)
+    finally:
+        Image.MAX_IMAGE_PIXELS = before
+
+
+def _gltf_images(path: Path) -> list[tuple[str, bytes | Path]]:
+    """(name, header bytes or file) of every image a .glb or .gltf file holds or names, files inside its folder."""
+    raw = path.read_bytes()
+    binary = b""
+    if raw[:4] == b"glTF":
+        size = struct.unpack_from("<I", raw, 12)[0]
+        header, binary = json.loads(raw[20:20 + size]), raw[28 + size:]
+    else:
+        header = json.loads(raw)
+    views, images = header.get("bufferViews", []), []
+    for i, img in enumerate(header.get("images", [])):
+        if "bufferView" in img:
+            view = views[img["bufferView"]]
+            start = view.get("byteOffset", 0)
+            images.append((f"image {i}", binary[start:start + min(view["byteLength"], 1 << 16)]))
+        elif not str(img.get("uri", "")).startswith("data:"):
+            images.append((f"image {i}", _inside(path.parent, path.parent, str(img["uri"]), f"image '{img['uri']}'")))
+    for buf in header.get("buffers", []):
+        if "uri" in buf and not str(buf["uri"]).startswith("data:"):
+            _inside(path.parent, path.parent, str(buf["uri"]), f"buffer '{buf['uri']}'")
+    return images
+
+
+def _check_embedded_textures(path: Path) -> None:
+    """Refuse a glTF whose images exceed MAX_TEXTURE_PIXELS or whose files lie outside its folder (MeshError)."""
+    try:
+        images = _gltf_images(path)
+    except MeshError:
+        raise
+    except (ValueError, KeyError, IndexError, TypeError, struct.error):
+        return  # not valid glTF: trimesh names the problem
+    for name, data in images:
+        width, height = _image_size(data)
+        if width * height > MAX_TEXTURE_PIXELS:
+            raise MeshError(f"embedded texture ({name}) is {width}x{height}, over the pixel limit")
+
+
+@contextmanager
+def _pixel_cap() -> Iterator[None]:
+    """Within: PIL refuses every image over MAX_TEXTURE_PIXELS from its header, before decoding it (trimesh
+    then loads the mesh without that texture; the checks before loading name it)."""
+    before = Image.MAX_IMAGE_PIXELS
+    Image.MAX_IMAGE_PIXELS = MAX_TEXTURE_PIXELS
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            yield
+    finally:
+        Image.MAX_IMAGE_PIXELS = before
+
+
+def _as_mesh(path: Path) -> trimesh.Trimesh:
+    try:
+        with _pixel_cap():
             loaded = trimesh.load(path, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds for broken files
         raise MeshError(f"unreadable mesh: {type(exc).__name__}: {exc}".splitlines()[0]) from None
@@ -125,6 +220,8 @@ def load_mesh(path: Path, object_id: str) -> MeshInfo:
     path = Path(path)
     textures = _mtl_textures(path) if path.suffix.lower() == ".obj" else []
     colors = [texture_mean(t) for t in textures]  # undecodable images are named before trimesh drops them
+    if path.suffix.lower() in (".glb", ".gltf"):
+        _check_embedded_textures(path)
     mesh = _as_mesh(path)
     vertices, faces = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)
     _check_geometry(vertices, faces)

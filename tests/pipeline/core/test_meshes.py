@@ -1,3 +1,6 @@
+import struct
+import zlib
+
 import numpy as np
 import pytest
 import trimesh
@@ -56,3 +59,49 @@ def test_unit_detection(extents, units, expected):
 def test_unknown_units_are_refused():
     with pytest.raises(ValueError, match="units"):
         meshes.detect_scale([1.0], "inch")
+
+
+def _with_ihdr_size(data: bytes, width: int, height: int) -> bytes:
+    """PNG bytes (anywhere inside data) whose header claims another size, with a valid CRC; same length."""
+    at = data.index(b"IHDR")
+    body = struct.pack(">II", width, height) + data[at + 12:at + 17]
+    return data[:at + 4] + body + struct.pack(">I", zlib.crc32(b"IHDR" + body)) + data[at + 21:]
+
+
+def test_glb_whose_embedded_texture_claims_a_huge_size_is_refused_before_decoding(tmp_path):
+    path = tmp_path / "bomb.glb"
+    _textured_trimesh().export(path)
+    path.write_bytes(_with_ihdr_size(path.read_bytes(), 12000, 12000))
+    with pytest.raises(meshes.MeshError, match="over the pixel limit"):
+        meshes.load_mesh(path, "bomb")
+
+
+@pytest.mark.parametrize("statement, name", [("tex.png", "tex.png"), ("-s 1 1 1 tex.png", "tex.png"),
+                                             ("-s 2 tex.png", "tex.png"), ("-o 0.5 0.5 -bm 0.2 my tex.png",
+                                                                           "my tex.png"), ("-clamp on t.png", "t.png")])
+def test_mtl_texture_options_are_skipped(statement, name):
+    assert meshes.map_file_name(statement) == name
+
+
+def _obj_with_mtl(folder, mtllib: str, map_kd: str):
+    mesh, image = generate_object("box_000", 0, 16)
+    from pipeline.objects.export import write_textured_obj
+
+    path = write_textured_obj(folder, "box", mesh, image)
+    text = path.read_text().replace("mtllib box.mtl", f"mtllib {mtllib}")
+    path.write_text(text)
+    (folder / "box.mtl").write_text(f"newmtl material0\nKd 1 1 1\nmap_Kd {map_kd}\n")
+    return path
+
+
+def test_mtl_options_before_the_texture_name_are_legal(tmp_path):
+    info = meshes.load_mesh(_obj_with_mtl(tmp_path, "box.mtl", "-s 1 1 1 box.png"), "box")
+    assert info.textured and info.texture_path.name == "box.png"
+
+
+@pytest.mark.parametrize("mtllib, map_kd", [("/etc/passwd", "box.png"), ("../box.mtl", "box.png"),
+                                            ("box.mtl", "../../outside/secret.png"), ("box.mtl", "/etc/hostname")])
+def test_material_files_outside_the_objects_folder_are_refused(tmp_path, mtllib, map_kd):
+    folder = tmp_path / "obj"
+    with pytest.raises(meshes.MeshError, match="lies outside the object's folder"):
+        meshes.load_mesh(_obj_with_mtl(folder, mtllib, map_kd), "box")
