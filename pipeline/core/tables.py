@@ -13,9 +13,11 @@ from typing import Any
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from pipeline.core import atomic
+from pipeline.core.ids import is_safe_id
 
 SCHEMA_VERSION = "1.4"  # 1.4: rendered PNGs packed in view_images Parquet files (views.images_file)
 
@@ -317,6 +319,33 @@ def write_table(table: pa.Table, path: Path, row_group_size: int = 1 << 20) -> N
     atomic.write_bytes(Path(path), buf.getvalue())
 
 
+class TableError(ValueError):
+    """A table that may not be trusted downstream (an unsafe object id, a repeated key), naming the file."""
+
+
+def table_problem(table: pa.Table) -> str | None:
+    """Why a table read back may not be used: an object_id that is not a safe name (it becomes file names), or
+    rows repeating the sort keys, which are each table's key (rejects aside); None when it is sound."""
+    if "object_id" in table.column_names:
+        bad = sorted(v for v in pc.unique(table.column("object_id")).to_pylist() if v is not None and not is_safe_id(v))
+        if bad:
+            return f"object_id {bad[0]!r} is not a safe name"
+    meta = table.schema.metadata or {}
+    keys = meta.get(b"sort_by", b"").decode().split(",")
+    if meta.get(b"table") == b"rejects" or not table.num_rows or not set(keys) <= set(table.column_names):
+        return None
+    counts = table.group_by(keys).aggregate([([], "count_all")])
+    repeated = counts.filter(pc.greater(counts.column("count_all"), 1))
+    if repeated.num_rows:
+        first = {k: repeated.column(k)[0].as_py() for k in keys}
+        return f"{repeated.num_rows} keys appear more than once, e.g. {first}"
+    return None
+
+
 def read_table(path: Path) -> pa.Table:
-    """Read a table written by write_table."""
-    return pq.read_table(path)
+    """Read a table written by write_table; raises TableError naming the file when table_problem finds one."""
+    table = pq.read_table(path)
+    problem = table_problem(table)
+    if problem:
+        raise TableError(f"{path}: {problem}")
+    return table

@@ -43,3 +43,24 @@ def test_build_table_sorts_and_checks_columns(tmp_path):
 def test_fixed_list_is_row_major():
     arr = tables.fixed_list(np.arange(6).reshape(2, 3))
     assert arr.type == tables.vec(3) and arr.to_pylist() == [[0, 1, 2], [3, 4, 5]]
+
+
+def _objects(ids: list[str]) -> pa.Table:
+    n = len(ids)
+    columns = {f.name: [None] * n for f in tables.OBJECTS}
+    columns.update(object_id=ids, source=["embedded"] * n, size_class=["large"] * n, split=["train"] * n,
+                   mesh_path=["m.obj"] * n, scale_to_m=[1.0] * n, center_offset=np.zeros((n, 3)),
+                   extents=np.ones((n, 3)), num_vertices=[3] * n, num_faces=[1] * n, watertight=[False] * n,
+                   textured=[False] * n, base_color=np.zeros((n, 3)), mesh_sha256=["0"] * n)
+    return tables.build_table(tables.OBJECTS, columns)
+
+
+@pytest.mark.parametrize("ids, fragment", [(["ok", "../../../../outside/x"], "is not a safe name"),
+                                           (["a/b"], "is not a safe name"), (["box", "box"], "more than once")])
+def test_unsafe_ids_and_repeated_keys_are_refused_when_read(tmp_path, ids, fragment):
+    path = tmp_path / "objects.parquet"
+    tables.write_table(_objects(ids), path)
+    with pytest.raises(tables.TableError, match=f"^{path}: .*{fragment}"):
+        tables.read_table(path)
+    tables.write_table(_objects(["box", "mug"]), path)
+    assert tables.read_table(path).num_rows == 2
