@@ -5,13 +5,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 from pipeline.core.executor import Compute
+from pipeline.core.settings import Range
 
 Backend = Literal["auto", "gsplat", "cpu", "reference"]  # the 3DGS rasteriser (pipeline.splat.render)
 Units = Literal["auto", "m", "cm", "mm"]
 SplitName = Literal["train", "val", "test", "zeroshot"]  # an object's split (the objects table)
+Count = Annotated[int, Range(low=1)]
+Index = Annotated[int, Range(low=0)]
+Positive = Annotated[float, Range(above=0)]
+NonNegative = Annotated[float, Range(low=0)]
+Fraction = Annotated[float, Range(low=0, below=1)]
+Pixels = Annotated[int, Range(8, 4096)]
+ShDegree = Annotated[int, Range(0, 3)]
 
 
 @dataclass(frozen=True)
@@ -39,18 +47,18 @@ class Hand:
 class Synthesize:
     out_dir: Path
     report_dir: Path
-    num_objects: int
+    num_objects: Index
     families: list[str]
     seed: int
-    texture_size: int
+    texture_size: Annotated[int, Range(4, 8192)]
     mesh_root: str
     mesh_units: Units
-    attempts: int
-    retries: int
-    min_grasps: int
-    steps: int
+    attempts: Count
+    retries: Index
+    min_grasps: Count
+    steps: Count
     simulated_check: Literal["hold", "contact", "none"]
-    workers: int
+    workers: Count
 
 
 @dataclass(frozen=True)
@@ -59,15 +67,15 @@ class Ingest:
     graspxl_convention: Literal["original", "tabletop"]
     ycb_root: str
     ycb_units: Units
-    lift_threshold_m: float
-    test_fraction: float
-    val_fraction: float
-    max_file_mb: float
-    max_frames: int
-    max_faces: int
-    max_extent_m: float
-    max_translation_m: float
-    max_angle_rad: float
+    lift_threshold_m: Positive
+    test_fraction: Fraction
+    val_fraction: Fraction
+    max_file_mb: Positive
+    max_frames: Annotated[int, Range(low=2)]
+    max_faces: Count
+    max_extent_m: Positive
+    max_translation_m: Positive
+    max_angle_rad: Positive
     out_dir: Path
 
 
@@ -75,18 +83,18 @@ class Ingest:
 class Render:
     tables_dir: Path
     out_dir: Path
-    size: int
-    fov_deg: float
-    supersample: int
-    object_views: int
-    heldout_every: int
-    grasp_views: int
-    input_views: int
-    hand_poses: int
-    hand_views: int
+    size: Pixels
+    fov_deg: Annotated[float, Range(above=0, below=180)]
+    supersample: Annotated[int, Range(1, 8)]
+    object_views: Count
+    heldout_every: Count
+    grasp_views: Count
+    input_views: Count
+    hand_poses: Index
+    hand_views: Index
     only: list[str]
-    shard: int
-    workers: int
+    shard: Index
+    workers: Count
 
 
 @dataclass(frozen=True)
@@ -94,15 +102,15 @@ class FitObjects:
     tables_dir: Path
     renders_dir: Path
     out_dir: Path
-    gaussians: int
-    sh_degree: int
-    iterations: int
+    gaussians: Count
+    sh_degree: ShDegree
+    iterations: Count
     backend: Backend
     seed: int
     only: list[str]
     splits: list[SplitName]
-    shard: int
-    workers: int
+    shard: Index
+    workers: Count
 
 
 @dataclass(frozen=True)
@@ -111,9 +119,9 @@ class FitHand:
     tables_dir: Path
     splats_dir: Path
     out_dir: Path
-    per_face: int
-    sh_degree: int
-    iterations: int
+    per_face: Count
+    sh_degree: ShDegree
+    iterations: Count
     backend: Backend
     seed: int
 
@@ -122,11 +130,11 @@ class FitHand:
 class Collision:
     tables_dir: Path
     out_dir: Path
-    convex_ratio: float
-    threshold: float
-    max_parts: int
+    convex_ratio: Positive
+    threshold: Positive
+    max_parts: Count
     seed: int
-    workers: int
+    workers: Count
 
 
 @dataclass(frozen=True)
@@ -134,8 +142,8 @@ class Variant:
     backbone: Literal["pretrained", "small"]
     photometric: bool
     alpha_schedule: bool
-    input_size: int
-    stride: int
+    input_size: Pixels
+    stride: Count
     pose_transl: bool
     train_objects: int
 
@@ -157,22 +165,22 @@ class Train:
     dvt_checkpoint: str
     zeroshot_family: str
     seeds: list[int]
-    head_width: int
-    head_layers: int
-    photometric_warmup: int
-    epochs: int
-    batch_size: int
-    lr: float
-    attention_lr: float
-    weight_decay: float
-    lr_step: int
-    lr_gamma: float
-    render_size: int
+    head_width: Count
+    head_layers: Count
+    photometric_warmup: Index
+    epochs: Count
+    batch_size: Count
+    lr: Positive
+    attention_lr: Positive
+    weight_decay: NonNegative
+    lr_step: Count
+    lr_gamma: Annotated[float, Range(above=0, high=1)]
+    render_size: Pixels
     photometric_crop: bool
-    crop_margin: float
-    photometric_samples: int
+    crop_margin: NonNegative
+    photometric_samples: Count
     val_img: Literal["all", "photometric", "none"]
-    joints2d_weight: float
+    joints2d_weight: NonNegative
     joints2d_scheduled: bool
     backend: Backend
 
@@ -196,25 +204,25 @@ class Simulate:
     variants: list[str]
     hands: list[Literal["mano_capsule", "softhand"]]
     save_mjcf: list[str]
-    timestep: float
+    timestep: Positive
     solver: Literal["newton", "cg", "pgs"]
     cone: Literal["elliptic", "pyramidal"]
-    friction: float
-    torsional_friction: float
-    condim: int
-    impratio: float
-    contact_timeconst: float
-    density: float
-    finger_kp: float
+    friction: NonNegative
+    torsional_friction: NonNegative
+    condim: Count
+    impratio: Positive
+    contact_timeconst: Positive
+    density: Positive
+    finger_kp: Positive
     open_angle: float
-    squeeze: float
-    hold_time: float
-    hold_force_g: float
-    max_penetration_m: float
-    min_fingers: int
-    max_displacement_m: float
-    max_rotation_deg: float
-    workers: int
+    squeeze: NonNegative
+    hold_time: Positive
+    hold_force_g: NonNegative
+    max_penetration_m: NonNegative
+    min_fingers: Annotated[int, Range(0, 5)]
+    max_displacement_m: Positive
+    max_rotation_deg: Positive
+    workers: Count
 
 
 @dataclass(frozen=True)
@@ -222,15 +230,15 @@ class Compare:
     predictions_dir: Path
     trials_file: Path
     reference: str
-    resamples: int
+    resamples: Count
     out_file: Path
 
 
 @dataclass(frozen=True)
 class Report:
     out_file: Path
-    snapshots: int
-    gallery_objects: int
+    snapshots: Index
+    gallery_objects: Index
     backend: Backend
 
 

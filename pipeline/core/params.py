@@ -46,7 +46,11 @@ def apply_overrides(params: dict, overrides: list[str]) -> dict:
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise ParamsError(f"override '{item}' is not of the form key=value")
-        _set_dotted(out, key.strip(), yaml.safe_load(raw) if raw.strip() else "")
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else ""
+        except yaml.YAMLError as exc:
+            raise ParamsError(f"override '{item}': the value is not valid YAML ({exc.problem})") from None
+        _set_dotted(out, key.strip(), value)
     return out
 
 

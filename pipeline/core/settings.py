@@ -8,6 +8,7 @@ import dataclasses
 import math
 import typing
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -78,9 +79,43 @@ _SCALARS = {int: lambda v, k: _number(v, k, int), float: lambda v, k: _number(v,
             Path: _path}
 
 
+@dataclass(frozen=True)
+class Range:
+    """Bounds a number must keep, attached to a field's type as Annotated[int, Range(1)]: low and high are
+    inclusive, above and below exclusive."""
+
+    low: float | None = None
+    high: float | None = None
+    above: float | None = None
+    below: float | None = None
+
+    def describe(self) -> str:
+        if self.low is not None and self.high is not None and self.above is None and self.below is None:
+            return f"between {self.low:g} and {self.high:g}"
+        parts = [f"at least {self.low:g}" if self.low is not None else "",
+                 f"above {self.above:g}" if self.above is not None else "",
+                 f"at most {self.high:g}" if self.high is not None else "",
+                 f"below {self.below:g}" if self.below is not None else ""]
+        return " and ".join(p for p in parts if p)
+
+    def check(self, value: float, key: str) -> None:
+        """Raise SettingsError naming key, value and the bounds when value lies outside them."""
+        inside = ((self.low is None or value >= self.low) and (self.high is None or value <= self.high)
+                  and (self.above is None or value > self.above) and (self.below is None or value < self.below))
+        if not inside:
+            raise SettingsError(f"{key} must be {self.describe()}, not {value!r}")
+
+
 def coerce(value: Any, kind: Any, key: str) -> Any:
-    """value as type kind (int, float, bool, str, Path, Literal, list/tuple/dict of those, a dataclass)."""
+    """value as type kind (int, float, bool, str, Path, Literal, list/tuple/dict of those, a dataclass), inside
+    the Range an Annotated type carries."""
     origin, args = typing.get_origin(kind), typing.get_args(kind)
+    if origin is typing.Annotated:
+        out = coerce(value, args[0], key)
+        for mark in args[1:]:
+            if isinstance(mark, Range):
+                mark.check(out, key)
+        return out
     if kind in _SCALARS:
         return _SCALARS[kind](value, key)
     if origin is typing.Literal:
@@ -98,7 +133,7 @@ def typed(cls: type[T], values: Any, section: str) -> T:
     """cls from values (a mapping of its fields' names): every key a field, every field without a default given."""
     if not isinstance(values, Mapping):
         raise SettingsError(f"{section} must be a mapping of keys to values, not {values!r}")
-    hints = typing.get_type_hints(cls)
+    hints = typing.get_type_hints(cls, include_extras=True)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(values) - set(fields))
     if unknown:

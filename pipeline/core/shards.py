@@ -24,7 +24,12 @@ def objects_of(object_ids: list[str], index: int, count: int) -> list[str]:
 
 def selection(object_ids: list[str], only: list[str], shard: int, count: int) -> list[str] | None:
     """The object ids a per-object stage works on: those of shard of count, within only when given; None (every
-    object) for a single shard with no only. Raises ValueError on a bad shard."""
+    object) for a single shard with no only. Raises ValueError on a bad shard or on ids in only that are not objects."""
+    unknown = sorted(set(only) - set(object_ids))
+    if unknown:
+        known = ", ".join(sorted(object_ids)[:5]) + (", ..." if len(object_ids) > 5 else "")
+        raise ValueError(f"'only' names {len(unknown)} object ids that are not in the objects table: "
+                         f"{', '.join(unknown[:5])} (known: {known or 'none'})")
     ids = objects_of([o for o in object_ids if not only or o in only], shard, count)
     return None if count == 1 and not only else ids
 

@@ -13,6 +13,7 @@ from pipeline.core.params import load_settings
 from pipeline.grasp.optimize import GraspSettings
 from pipeline.grasp.synthesize import SynthSettings
 from pipeline.handsplat.fit import HandFitSettings
+from pipeline.ingest.inputs import InputLimits
 from pipeline.model.train import TrainSettings
 from pipeline.objects.families import DEFAULT_FAMILIES
 from pipeline.render.views import RenderSettings
@@ -26,7 +27,8 @@ from tests.conftest import ROOT
 
 PARAMS = yaml.safe_load((ROOT / "params.yaml").read_text())
 FILLED_BY_NAME = {  # section -> the library settings its stage fills with pipeline.core.settings.pick
-    "compute": [Compute], "synthesize": [SynthSettings, GraspSettings], "render": [RenderSettings],
+    "compute": [Compute], "synthesize": [SynthSettings, GraspSettings], "ingest": [InputLimits],
+    "render": [RenderSettings],
     "fit_objects": [ObjectFitSettings], "fit_hand": [HandFitSettings], "collision": [DecompositionSettings],
     "train": [TrainSettings], "simulate": [Physics, Protocol],
 }

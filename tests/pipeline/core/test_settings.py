@@ -1,10 +1,11 @@
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
 import pytest
 
-from pipeline.core.settings import SettingsError, pick, typed
+from pipeline.core.settings import SettingsError, coerce, pick, typed
 
 
 @dataclass(frozen=True)
@@ -63,3 +64,16 @@ def test_pick_fills_a_dataclass_by_name_and_keeps_its_other_defaults():
     assert pick(Inner, s, steps=4) == Inner(4)
     with pytest.raises(TypeError):
         pick(Inner, s)  # steps has no default and the section has none
+
+
+def test_an_annotated_range_is_checked_after_coercion():
+    from typing import Annotated
+
+    from pipeline.core.settings import Range
+
+    kind = Annotated[float, Range(above=0, high=1)]
+    assert coerce("5e-1", kind, "x.gamma") == 0.5
+    for value, message in ((0, "x.gamma must be above 0 and at most 1, not 0.0"),
+                           (2, "x.gamma must be above 0 and at most 1, not 2.0")):
+        with pytest.raises(SettingsError, match=re.escape(message)):
+            coerce(value, kind, "x.gamma")
