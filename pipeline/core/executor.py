@@ -10,8 +10,11 @@ storage every node mounts at the same path. Where the work uses a GPU, each task
 
 from __future__ import annotations
 
+import ctypes
 import os
 import pickle
+import signal
+import sys
 import uuid
 from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor
@@ -22,6 +25,7 @@ from typing import Any, Literal
 from tqdm import tqdm
 
 _SINGLE_THREAD = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+_PR_SET_PDEATHSIG = 1  # prctl option: the signal a process gets when its parent dies
 
 
 @dataclass(frozen=True)
@@ -46,7 +50,16 @@ def configure(compute: Compute) -> None:
     _COMPUTE[0] = compute
 
 
-def _start_worker(initializer: Callable | None, initargs: tuple) -> None:
+def _die_with_parent(parent: int) -> None:
+    """Have Linux kill this worker when its parent dies, kill -9 included (elsewhere, nothing is asked)."""
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    if parent and os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
+
+
+def _start_worker(initializer: Callable | None, initargs: tuple, parent: int = 0) -> None:
+    _die_with_parent(parent)
     os.environ.update(_SINGLE_THREAD)
     if initializer is not None:
         initializer(*initargs)
@@ -70,7 +83,7 @@ def map_ordered(fn: Callable[[Any], Any], items: Iterable[Any], workers: int = 1
                 initializer(*initargs)
             return [_advance(bar, fn(item)) for item in items]
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_start_worker,
-                                 initargs=(initializer, initargs)) as pool:
+                                 initargs=(initializer, initargs, os.getpid())) as pool:
             return [_advance(bar, result) for result in pool.map(fn, items)]
 
 

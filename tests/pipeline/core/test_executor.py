@@ -1,6 +1,14 @@
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import pytest
 
 from pipeline.core import executor
+from tests.conftest import ROOT
 
 
 def _square(x: int) -> int:
@@ -20,3 +28,29 @@ def test_an_address_or_the_backend_selects_ray_and_a_bad_backend_is_refused(monk
     assert executor.Compute().uses_ray()
     with pytest.raises(ValueError, match="local or ray"):
         executor.configure(executor.Compute(backend="slurm"))
+
+
+def test_workers_die_within_seconds_of_a_killed_parent(tmp_path):
+    script = ("import sys\nfrom pipeline.core.executor import map_ordered\n"
+              "from tests.pipeline.core.sleepy import write_pid_and_sleep\n"
+              "map_ordered(write_pid_and_sleep, [sys.argv[1]] * 2, workers=2)\n")
+    parent = subprocess.Popen([sys.executable, "-c", script, str(tmp_path)], cwd=ROOT)
+    deadline = time.monotonic() + 120
+    while len(list(tmp_path.glob("*.pid"))) < 2 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    workers = [int(p.stem) for p in tmp_path.glob("*.pid")]
+    assert len(workers) == 2
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 5
+    while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(pid) for pid in workers)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+    except FileNotFoundError:
+        return False
+    return state != "Z"
