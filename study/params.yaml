@@ -14,7 +14,7 @@ hand:
 synthesize:
   out_dir: data/embedded
   report_dir: data/synth
-  num_objects: 100
+  num_objects: 110
   families:
   - box
   - cylinder

@@ -1,7 +1,7 @@
 # The study's changes to ../params.yaml (every other value is the default's). `python -m pipeline.study` writes
 # params.yaml and dvc.yaml here from this file; `bash setup.sh study` runs them (see ../README.md, "The study").
 synthesize:
-  num_objects: 100              # ten of each of the ten families
+  num_objects: 110              # eleven of each of the ten families: about 100 keep five or more grasps
   families: [box, cylinder, bottle, mug, sphere, torus, pot, bowl, spray, roundbox]
   attempts: 6                   # up to six grasps per object after the hold check
   retries: 5
