@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from pipeline.core import tables
+from pipeline.core import atomic, tables
 from pipeline.core.cli import stage_params
 from pipeline.core.settings import pick
 from pipeline.core.shards import selection
@@ -13,12 +13,14 @@ from pipeline.splat.objects import ObjectFitSettings
 from pipeline.steps.fit_objects import fit_objects
 
 log = logging.getLogger("grasplat.fit_objects")
+OUTPUTS = {"objects", "side_by_side", "splats.parquet", "rejects.parquet"}  # one shard's output set
 
 
 def main(argv: list[str] | None = None) -> None:
     params = stage_params("fit_objects", __doc__, argv, shared=("shards",))
     section = params["fit_objects"]
     try:
+        atomic.check_own_folder(section.out_dir, OUTPUTS)
         objects = tables.read_table(section.tables_dir / "objects.parquet")
         views = tables.read_table(section.renders_dir / "views.parquet")
         only = selection(objects.column("object_id").to_pylist(), section.only, section.shard,
@@ -27,10 +29,12 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"fit_objects failed: missing input {exc} (run the ingest and render stages first)") from None
     except ValueError as exc:
         raise SystemExit(f"fit_objects failed: {exc}") from None
-    splats, rejects = fit_objects(objects, views, pick(ObjectFitSettings, section), section.out_dir, Path.cwd(),
-                                  only=only, workers=section.workers, splits=tuple(section.splits))
-    tables.write_table(splats, section.out_dir / "splats.parquet")
-    tables.write_table(rejects, section.out_dir / "rejects.parquet")
+    with atomic.output_set(section.out_dir, OUTPUTS) as staging:
+        splats, rejects = fit_objects(objects, views, pick(ObjectFitSettings, section), staging, Path.cwd(),
+                                      only=only, workers=section.workers, splits=tuple(section.splits),
+                                      final_dir=section.out_dir)
+        tables.write_table(splats, staging / "splats.parquet")
+        tables.write_table(rejects, staging / "rejects.parquet")
     psnr = splats.column("psnr").to_pylist()
     log.info("fit_objects: %d objects fitted (held-out PSNR %s), %d rejects -> %s", splats.num_rows,
              f"{min(psnr):.2f}-{max(psnr):.2f} dB" if psnr else "n/a", rejects.num_rows, section.out_dir)

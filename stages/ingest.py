@@ -6,7 +6,7 @@ import logging
 from collections import Counter
 from pathlib import Path
 
-from pipeline.core import tables
+from pipeline.core import atomic, tables
 from pipeline.core.cli import stage_params
 from pipeline.core.settings import pick
 from pipeline.hand import HandAssetError, load_hand
@@ -14,12 +14,14 @@ from pipeline.ingest.inputs import InputLimits
 from pipeline.steps.ingest import ingest
 
 log = logging.getLogger("grasplat.ingest")
+OUTPUTS = {"objects.parquet", "sequences.parquet", "grasps.parquet", "rejects.parquet"}  # the stage's output set
 
 
 def main(argv: list[str] | None = None) -> None:
     params = stage_params("ingest", __doc__, argv, shared=("hand",))
     section, hand_params = params["ingest"], params["hand"]
     try:
+        atomic.check_own_folder(section.out_dir, OUTPUTS)
         hand = load_hand(hand_params.model, cache=hand_params.cache_npz)
         result = ingest(Path(section.graspxl_root) if section.graspxl_root else None, section.graspxl_convention,
                         Path(section.ycb_root) if section.ycb_root else None, section.ycb_units, hand,
@@ -27,8 +29,9 @@ def main(argv: list[str] | None = None) -> None:
                         pick(InputLimits, section))
     except (FileNotFoundError, ValueError, HandAssetError) as exc:
         raise SystemExit(f"ingest failed: {exc}") from None
-    for name in ("objects", "sequences", "grasps", "rejects"):
-        tables.write_table(getattr(result, name), section.out_dir / f"{name}.parquet")
+    with atomic.output_set(section.out_dir, OUTPUTS) as out:
+        for name in OUTPUTS:
+            tables.write_table(getattr(result, name.removesuffix(".parquet")), out / name)
     reasons = Counter(result.rejects.column("kind").to_pylist())
     log.info("ingest: %d objects, %d sequences (%d frames), %d grasps, %d rejects %s -> %s",
              result.objects.num_rows, len(set(result.sequences.column("sequence_id").to_pylist())),

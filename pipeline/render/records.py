@@ -36,9 +36,10 @@ def split_rows(rows: list[dict], images_file: str) -> tuple[list[dict], list[dic
     return view_rows, image_rows
 
 
-def pack_views(rows: list[dict], images_file: Path, base: Path) -> pa.Table:
-    """The views table of view_row's rows, their PNGs written to images_file (view_images Parquet)."""
-    view_rows, image_rows = split_rows(rows, display_path(images_file, base))
+def pack_views(rows: list[dict], images_file: Path, base: Path, named: Path | None = None) -> pa.Table:
+    """The views table of view_row's rows, their PNGs written to images_file (view_images Parquet), which the
+    table names as named (images_file when None)."""
+    view_rows, image_rows = split_rows(rows, display_path(named or images_file, base))
     views.write_images(image_rows, images_file)
     return tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, view_rows))
 

@@ -22,15 +22,15 @@ log = logging.getLogger("grasplat.fit_objects")
 _WORKER: dict = {}
 
 
-def _init_worker(s: ObjectFitSettings, out: Path, base: Path, threads: int) -> None:
+def _init_worker(s: ObjectFitSettings, out: Path, base: Path, threads: int, final: Path) -> None:
     if threads:
         torch.set_num_threads(threads)
-    _WORKER.update(settings=s, out=out, base=base)
+    _WORKER.update(settings=s, out=out, base=base, final=final)
 
 
 def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
     obj, rows = item
-    s, out, base = _WORKER["settings"], _WORKER["out"], _WORKER["base"]
+    s, out, base, final = _WORKER["settings"], _WORKER["out"], _WORKER["base"], _WORKER["final"]
     problems = Rejects("fit_objects")
     object_id = obj["object_id"]
     try:
@@ -44,14 +44,16 @@ def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
     log.info("fit %s: %d Gaussians, held-out PSNR %.2f dB, %.0f s CPU (%.0f s wall)", object_id, fields["gaussians"],
              fields["psnr"], fields["cpu_seconds"], fields["seconds"])
     kept = {k: v for k, v in fields.items() if k not in RUN_TIMES}
-    return {"object_id": object_id, "ply_path": display_path(ply, base), **kept}, problems.rows
+    named = display_path(final / "objects" / ply.name, base)
+    return {"object_id": object_id, "ply_path": named, **kept}, problems.rows
 
 
 def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: Path, base: Path,
-                only: list[str] | None = None, workers: int = 1,
-                splits: tuple[str, ...] | None = None) -> tuple[pa.Table, pa.Table]:
-    """Fit every object (or those in only, of the given splits) that has object views; returns the splats and
-    rejects tables."""
+                only: list[str] | None = None, workers: int = 1, splits: tuple[str, ...] | None = None,
+                final_dir: Path | None = None) -> tuple[pa.Table, pa.Table]:
+    """Fit every object (or those in only, of the given splits) that has object views, writing under out; returns
+    the splats table (naming the PLYs under final_dir, out when None: what out becomes once the stage's set is
+    complete) and the rejects table."""
     by_object: dict[str, list[dict]] = {}
     for r in views.to_pylist():
         if r["kind"] == "object":
@@ -66,8 +68,8 @@ def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: P
         else:
             rejects.add("object", obj["object_id"], obj["mesh_path"], "no object views (rejected or not rendered)")
     threads = 1 if workers > 1 else 0
-    results = map_ordered(_fit_task, todo, workers, _init_worker, (s, out, base, threads), desc="fit_objects",
-                          gpu=True)
+    results = map_ordered(_fit_task, todo, workers, _init_worker, (s, out, base, threads, final_dir or out),
+                          desc="fit_objects", gpu=True)
     rows = []
     for row, problems in results:
         rows += [row] if row is not None else []

@@ -44,11 +44,12 @@ def _render_task(obj: dict) -> tuple[list[dict], list[tuple]]:
 
 def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, asset: HandAsset, s: RenderSettings,
                    out: Path, base: Path, only: list[str] | None = None, workers: int = 1,
-                   with_hand: bool = True) -> tuple:
+                   with_hand: bool = True, final_dir: Path | None = None) -> tuple:
     """Render the hand alone (unless not with_hand), then every object (or those in only) and its grasps,
     over workers processes, writing their PNGs into out/images.parquet and one sheet per object in out/sheets/.
 
-    Returns the views, hand_poses and rejects tables.
+    Returns the views, hand_poses and rejects tables; the views name the images file under final_dir (out when
+    None), the folder out becomes once the stage's output set is complete.
     """
     by_object: dict[str, list[dict]] = {}
     for g in grasps.to_pylist():
@@ -73,7 +74,8 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
         rows += obj_rows
         for problem in problems:
             rejects.add(*problem)
-    return pack_views(rows, out / "images.parquet", base), poses, rejects.table()
+    images = pack_views(rows, out / "images.parquet", base, (final_dir or out) / "images.parquet")
+    return images, poses, rejects.table()
 
 
 def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dict, grasp_rows: list[dict],
