@@ -1,8 +1,28 @@
 # grasplat pipeline. `dvc repro` runs it all; `python -m stages.<name>` runs one stage.
 stages:
+  inputs:
+    cmd: python -m stages.inputs
+    always_changed: true  # the files it fingerprints lie outside DVC's view; an unchanged fingerprint reruns nothing
+    deps:
+      - stages/__init__.py
+      - stages/inputs.py
+      - pipeline/__init__.py
+      - pipeline/core
+      - pipeline/steps/__init__.py
+      - pipeline/steps/inputs.py
+    params:
+      - inputs
+      - hand.model
+      - ingest.graspxl_root
+      - ingest.ycb_root
+      - synthesize.mesh_root
+      - synthesize.out_dir
+    outs:
+      - ${inputs.out_file}
   synthesize:
     cmd: python -m stages.synthesize
     deps:
+      - ${inputs.out_file}
       - stages/__init__.py
       - stages/synthesize.py
       - pipeline/__init__.py
@@ -28,6 +48,7 @@ stages:
   ingest:
     cmd: python -m stages.ingest
     deps:
+      - ${inputs.out_file}
       - stages/__init__.py
       - stages/ingest.py
       - pipeline/__init__.py
@@ -47,6 +68,7 @@ stages:
     do:
       cmd: python -m stages.render render.shard=${item} render.out_dir=${shards.dir}/render/shard-${item}
       deps:
+        - ${inputs.out_file}
         - stages/__init__.py
         - stages/render.py
         - pipeline/__init__.py
@@ -114,6 +136,7 @@ stages:
   fit_hand:
     cmd: python -m stages.fit_hand
     deps:
+      - ${inputs.out_file}
       - stages/__init__.py
       - stages/fit_hand.py
       - pipeline/__init__.py
@@ -154,6 +177,7 @@ stages:
     do:
       cmd: python -m stages.train train.variant=${key}
       deps:
+        - ${inputs.out_file}
         - stages/__init__.py
         - stages/train.py
         - pipeline/__init__.py
@@ -187,6 +211,7 @@ stages:
     do:
       cmd: python -m stages.evaluate evaluate.variant=${key}
       deps:
+        - ${inputs.out_file}
         - stages/__init__.py
         - stages/evaluate.py
         - pipeline/__init__.py
@@ -213,6 +238,7 @@ stages:
   simulate:
     cmd: python -m stages.simulate
     deps:
+      - ${inputs.out_file}
       - stages/__init__.py
       - stages/simulate.py
       - pipeline/__init__.py
@@ -261,6 +287,7 @@ stages:
   report:
     cmd: python -m stages.report
     deps:
+      - ${inputs.out_file}
       - stages/__init__.py
       - stages/report.py
       - pipeline/__init__.py

@@ -7,6 +7,8 @@ shards:                         # render and fit_objects run as a DVC foreach ov
   dir: data/shards              # <stage>/shard-<k>/ holds each shard's files; out_dir gets the merged tables
 # One group per stage. Override with `dvc exp run -S ingest.ycb_root=/data/ycb` or
 # `python -m stages.ingest ingest.ycb_root=/data/ycb`. See README for every key.
+inputs:                         # fingerprints of the real inputs below (params or env variables), DVC outside
+  out_file: data/inputs.json    # what DVC compares: a changed dataset or MANO file reruns the stages it feeds
 hand:
   model: ""                     # MANO_RIGHT.pkl; empty: $GRASPLAT_MANO_MODEL, or the open hand asset
   cache_npz: false              # keep a pickle-free .npz of the MANO file beside it

@@ -8,6 +8,8 @@ shards:
   ids:
   - 0
   dir: data/shards
+inputs:
+  out_file: data/inputs.json
 hand:
   model: ''
   cache_npz: false

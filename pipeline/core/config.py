@@ -38,6 +38,11 @@ class Shards:
 
 
 @dataclass(frozen=True)
+class Inputs:
+    out_file: Path
+
+
+@dataclass(frozen=True)
 class Hand:
     model: str
     cache_npz: bool
@@ -243,7 +248,7 @@ class Report:
 
 
 SECTIONS: dict[str, type] = {
-    "compute": Compute, "shards": Shards, "hand": Hand, "synthesize": Synthesize, "ingest": Ingest,
+    "compute": Compute, "shards": Shards, "inputs": Inputs, "hand": Hand, "synthesize": Synthesize, "ingest": Ingest,
     "render": Render, "fit_objects": FitObjects, "fit_hand": FitHand, "collision": Collision, "variants": Variant,
     "train": Train, "evaluate": Evaluate, "simulate": Simulate, "compare": Compare, "report": Report,
 }
