@@ -101,7 +101,8 @@ def read_graspxl_objects(root: Path, test_fraction: float, val_fraction: float, 
 
 def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects,
                      limits: InputLimits = DEFAULT_LIMITS) -> list[dict]:
-    """Object rows of a YCB-layout root: units detected per collection or given, recentred on the bounding box."""
+    """Object rows of a YCB-layout root: units given, or detected per file (with a warning when files disagree),
+    recentred on the bounding box."""
     entries, problems = ycb.find_ycb(root)
     for item, path, reason in problems:
         rejects.add("object", item, display_path(path, base), reason)
@@ -111,10 +112,16 @@ def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects,
             loaded.append((object_id, path, load_checked_mesh(path, object_id, root, limits)))
         except meshes.MeshError as exc:
             rejects.add("object", object_id, display_path(path, base), str(exc))
-    scale = meshes.detect_scale([float(np.ptp(i.vertices, axis=0).max()) for _, _, i in loaded], units)
-    log.info("YCB units: %g m per file unit (%s)", scale, "given" if units != "auto" else "detected")
+    sizes = [float(np.ptp(i.vertices, axis=0).max()) for _, _, i in loaded]
+    collection = meshes.detect_scale(sizes, units)
+    scales = [meshes.detect_scale([size], units) for size in sizes]
+    odd = [object_id for (object_id, _, _), scale in zip(loaded, scales, strict=True) if scale != collection]
+    log.info("YCB units: %g m per file unit (%s)", collection, "given" if units != "auto" else "detected per file")
+    if odd:
+        log.warning("YCB units differ between files: %d of %d are not in %g m units (%s); each is scaled by its "
+                    "own size", len(odd), len(loaded), collection, ", ".join(odd[:5]))
     rows = []
-    for object_id, path, info in loaded:
+    for (object_id, path, info), scale in zip(loaded, scales, strict=True):
         if problem := _extent_problem(info, scale, limits):
             rejects.add("object", object_id, display_path(path, base), problem)
             continue

@@ -112,6 +112,20 @@ def test_ycb_layouts_units_and_recentring(tmp_path, open_hand, scale, units, exp
     np.testing.assert_allclose(box.center_offset, [0.02, -0.03, 0.05], atol=1e-6)
 
 
+def test_ycb_units_are_guessed_per_file_with_a_warning_when_they_disagree(tmp_path, open_hand, caplog):
+    write_ycb(tmp_path / "ycb", units_scale=1000.0)
+    metres = write_ycb(tmp_path / "ycb_m", units_scale=1.0)["005_tomato_soup_can"]
+    target = tmp_path / "ycb" / "005_tomato_soup_can" / "google_16k"
+    for f in metres.parent.iterdir():
+        (target / f.name).write_bytes(f.read_bytes())
+    r = _run(None, open_hand, tmp_path, ycb_root=tmp_path / "ycb")
+    objects = r.objects.to_pandas().set_index("object_id")
+    np.testing.assert_allclose(objects.scale_to_m.loc[["003_cracker_box", "005_tomato_soup_can", "flat_mug"]],
+                               [0.001, 1.0, 0.001])
+    assert 0.04 < max(objects.loc["005_tomato_soup_can"].extents) < 0.25
+    assert "1 of 3 are not in 0.001 m units (005_tomato_soup_can)" in caplog.text
+
+
 def test_single_ycb_object_folder(tmp_path, open_hand):
     made = write_ycb(tmp_path / "ycb", units_scale=1.0)
     r = _run(None, open_hand, tmp_path, ycb_root=made["003_cracker_box"].parents[1])
