@@ -17,9 +17,10 @@ def _decompose_task(job: tuple) -> tuple[dict | None, tuple | None]:
     obj, s, out, base, cache = job
     try:
         mesh = meshes.load_object_mesh(obj, base)
-    except (meshes.MeshError, ValueError, OSError) as exc:
-        return None, ("object", obj["object_id"], display_path(base / obj["mesh_path"], base), f"cannot load: {exc}")
-    d = decompose(mesh, s, cache, store=False)
+        d = decompose(mesh, s, cache, store=False)
+    except Exception as exc:  # the per-object boundary: a bad mesh, a failing decomposition
+        reason = f"cannot decompose: {exc}".splitlines()[0]
+        return None, ("object", obj["object_id"], display_path(base / obj["mesh_path"], base), reason)
     paths = write_parts(out / obj["object_id"], d.parts)
     return {"object_id": obj["object_id"], "method": d.method, "parts": len(d.parts),
             "part_paths": [display_path(p, base) for p in paths], "volume_ratio": volume_ratio(d.parts, mesh),

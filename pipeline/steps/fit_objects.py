@@ -9,11 +9,10 @@ from pathlib import Path
 import pyarrow as pa
 import torch
 
-from pipeline.core import meshes, tables
+from pipeline.core import tables
 from pipeline.core.executor import map_ordered
 from pipeline.core.preview import write_side_by_side
 from pipeline.core.rejects import Rejects, display_path
-from pipeline.splat.fit import FitDiverged
 from pipeline.splat.objects import RUN_TIMES, ObjectFitSettings, fit_object
 from pipeline.splat.ply import write_ply
 
@@ -35,8 +34,8 @@ def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
     object_id = obj["object_id"]
     try:
         model, fields, pairs = fit_object(obj, rows, s, base)
-    except (FitDiverged, ValueError, OSError, meshes.MeshError) as exc:
-        problems.add("object", object_id, obj["mesh_path"], f"cannot fit 3DGS: {exc}")
+    except Exception as exc:  # the per-object boundary: divergence, a bad mesh, anything else
+        problems.add("object", object_id, obj["mesh_path"], f"cannot fit 3DGS: {exc}".splitlines()[0])
         return None, problems.rows
     ply = out / "objects" / f"{object_id}.ply"
     write_ply(model.to_splats(), ply)

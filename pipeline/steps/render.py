@@ -80,18 +80,20 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
 
 def _render_one(renderer: Renderer, layer: HandLayer, asset: HandAsset, obj: dict, grasp_rows: list[dict],
                 starts: dict, s: RenderSettings, base: Path, rejects: Rejects, sheet: Path) -> list[dict]:
-    """All views of one object; a mesh that cannot be rendered becomes a reject."""
+    """All views of one object; an object whose mesh or any of whose views cannot be rendered becomes a reject
+    (whatever the failure: this is the per-object boundary), with none of its views kept."""
     object_id, path = obj["object_id"], base / obj["mesh_path"]
     try:
         mesh = meshes.load_object_mesh(obj, base)
         renderer.set_mesh(OBJECT, object_mesh(mesh, np.asarray(obj["base_color"])))
-    except (meshes.MeshError, ValueError, OSError) as exc:
-        rejects.add("object", object_id, display_path(path, base), f"cannot render: {exc}")
+        verts = np.asarray(mesh.vertices)
+        rows = render_object_views(renderer, object_id, verts, s)
+        for g in grasp_rows:
+            rows += render_grasp_views(renderer, layer, asset, object_id, verts, g, starts[g["sequence_id"]], s)
+    except Exception as exc:  # one object's failure must not end the stage
+        rejects.add("object", object_id, display_path(path, base), f"cannot render: {exc}".splitlines()[0])
         return []
-    verts = np.asarray(mesh.vertices)
-    rows = render_object_views(renderer, object_id, verts, s)
-    for g in grasp_rows:
-        rows += render_grasp_views(renderer, layer, asset, object_id, verts, g, starts[g["sequence_id"]], s)
-    renderer.set_mesh(OBJECT, None)
+    finally:
+        renderer.set_mesh(OBJECT, None)
     write_sheet(sheet, rows)
     return rows

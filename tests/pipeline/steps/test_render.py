@@ -103,3 +103,18 @@ def test_worker_processes_give_the_same_views(one_object_dataset, open_hand, tmp
     assert (tmp_path / "one" / "images.parquet").read_bytes() == (tmp_path / "two" / "images.parquet").read_bytes()
     for a, b in zip(sorted((tmp_path / "one").rglob("*.png")), sorted((tmp_path / "two").rglob("*.png")), strict=True):
         assert a.read_bytes() == b.read_bytes()
+
+
+def test_any_failure_while_rendering_one_object_is_that_objects_reject(one_object_dataset, open_hand, tmp_path,
+                                                                        monkeypatch):
+    from pipeline.steps import render as step
+
+    def fails(*args, **kwargs):
+        raise RuntimeError("the GL context was lost\nsecond line")
+
+    monkeypatch.setattr(step, "render_object_views", fails)
+    views, _, rejects = _render(one_object_dataset, open_hand, tmp_path)
+    object_id = one_object_dataset[1].objects.column("object_id")[0].as_py()
+    assert rejects.to_pylist()[0]["item"] == object_id
+    assert rejects.to_pylist()[0]["reason"] == "cannot render: the GL context was lost"
+    assert set(views.column("kind").to_pylist()) == {"hand"}  # the hand's views are kept
