@@ -51,9 +51,18 @@ class Splats:
         return int(round(np.sqrt(self.sh.shape[1]))) - 1
 
 
+_END_HEADER = re.compile(rb"^end_header\r?$", re.M)
+
+
+def _header_end(raw: bytes) -> int:
+    """Where the end_header line starts (a comment that mentions end_header is not it); -1 without one."""
+    match = _END_HEADER.search(raw)
+    return match.start() if match else -1
+
+
 def _comments(raw: bytes) -> dict[str, str]:
     """The header's "comment key=value" lines (other comments are ignored)."""
-    head = raw[: raw.find(b"end_header")].decode("ascii", errors="replace").splitlines()
+    head = raw[: max(0, _header_end(raw))].decode("ascii", errors="replace").splitlines()
     pairs = [ln[len("comment "):].split("=", 1) for ln in head if ln.startswith("comment ") and "=" in ln]
     return {k.strip(): v.strip() for k, v in pairs}
 
@@ -62,13 +71,17 @@ def _comments(raw: bytes) -> dict[str, str]:
 class _Element:
     name: str
     count: int
-    props: list[tuple[str, str]] = field(default_factory=list)  # (name, numpy type code)
-    has_list: bool = False
+    props: list[tuple[str, str]] = field(default_factory=list)  # (name, numpy type code) of the scalars
+    layout: list[tuple[str | None, str]] = field(default_factory=list)  # every property: (list count type, type)
+
+    @property
+    def has_list(self) -> bool:
+        return any(count is not None for count, _ in self.layout)
 
 
 def _header(raw: bytes) -> tuple[str, list[_Element], int]:
     """Format, every element with its properties, and the offset of the data."""
-    end = raw.find(b"end_header")
+    end = _header_end(raw)
     newline = raw.find(b"\n", end) if end >= 0 else -1
     if not raw.startswith(b"ply") or newline < 0:
         raise PlyError("not a PLY file (no 'ply' magic or no end_header)")
@@ -80,12 +93,17 @@ def _header(raw: bytes) -> tuple[str, list[_Element], int]:
         if words[:1] == ["element"] and len(words) == 3:
             elements.append(_Element(words[1], int(words[2])))
         elif words[:1] == ["property"] and elements:
-            if words[1] == "list":
-                elements[-1].has_list = True
-            elif words[1] not in _TYPES:
-                raise PlyError(f"unknown property type {words[1]!r}")
+            is_list = words[1:2] == ["list"]
+            types = words[2:4] if is_list else words[1:2]
+            if len(words) != (5 if is_list else 3):
+                raise PlyError(f"malformed property line {ln!r}")
+            if any(t not in _TYPES for t in types):
+                raise PlyError(f"unknown property type {next(t for t in types if t not in _TYPES)!r}")
+            if is_list:
+                elements[-1].layout.append((_TYPES[words[2]], _TYPES[words[3]]))
             else:
                 elements[-1].props.append((words[2], _TYPES[words[1]]))
+                elements[-1].layout.append((None, _TYPES[words[1]]))
     return fmt, elements, newline + 1
 
 
@@ -100,8 +118,12 @@ def _tables(raw: bytes, fmt: str, elements: list[_Element], offset: int, wanted:
     for e in elements:
         if wanted <= set(tables):
             break
-        if e.has_list:
+        if e.has_list and e.name in wanted:
             raise PlyError(f"{path}: element '{e.name}' has list properties; not a Gaussian splat PLY")
+        if e.has_list:  # an element before the wanted ones (faces, say): skipped
+            line, offset = (line + e.count, offset) if rows is not None else (line, _skip_rows(raw, offset, e,
+                                                                                                endian, path))
+            continue
         dtype = np.dtype([(n, (endian or "=") + t) for n, t in e.props])
         if rows is not None:
             table = _ascii_rows(rows[line:line + e.count], e, dtype, path)
@@ -114,6 +136,25 @@ def _tables(raw: bytes, fmt: str, elements: list[_Element], offset: int, wanted:
             offset += e.count * dtype.itemsize
         tables[e.name] = table
     return tables
+
+
+def _skip_rows(raw: bytes, offset: int, e: _Element, endian: str, path: Path) -> int:
+    """The offset after a binary element with list properties, walking each row's list lengths."""
+    least = sum(np.dtype(count or kind).itemsize for count, kind in e.layout)
+    if (len(raw) - offset) < e.count * least:
+        raise PlyError(f"{path}: truncated, {len(raw) - offset} bytes of data for {e.count} '{e.name}' rows")
+    for _ in range(e.count):
+        for count, kind in e.layout:
+            if count is None:
+                offset += np.dtype(kind).itemsize
+                continue
+            if offset + np.dtype(count).itemsize > len(raw):
+                raise PlyError(f"{path}: truncated inside element '{e.name}'")
+            n = int(np.frombuffer(raw, endian + count, 1, offset)[0])
+            offset += np.dtype(count).itemsize + n * np.dtype(kind).itemsize
+    if offset > len(raw):
+        raise PlyError(f"{path}: truncated inside element '{e.name}'")
+    return offset
 
 
 def _ascii_rows(rows: list[str], e: _Element, dtype: np.dtype, path: Path) -> np.ndarray:

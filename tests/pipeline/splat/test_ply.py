@@ -134,3 +134,39 @@ def test_key_value_comments_round_trip(tmp_path):
     s.comments = {"hand_asset_sha256": "ab12", "bound_to": "open hand"}
     write_ply(s, tmp_path / "a.ply")
     assert read_ply(tmp_path / "a.ply").comments == s.comments
+
+
+FACES_HEAD = b"element face 2\nproperty uchar flag\nproperty list uchar int vertex_indices\nelement vertex"
+
+
+def test_a_binary_list_element_before_the_vertices_is_skipped(tmp_path):
+    s = _splats(n=5, extras=False)
+    write_ply(s, tmp_path / "a.ply")
+    head, body = (tmp_path / "a.ply").read_bytes().split(b"end_header\n")
+    faces = bytes([1, 3]) + np.arange(3, dtype="<i4").tobytes() + bytes([0, 4]) + np.arange(4, dtype="<i4").tobytes()
+    (tmp_path / "b.ply").write_bytes(head.replace(b"element vertex", FACES_HEAD) + b"end_header\n" + faces + body)
+    np.testing.assert_array_equal(read_ply(tmp_path / "b.ply").sh, s.sh)
+    (tmp_path / "c.ply").write_bytes(head.replace(b"element vertex", FACES_HEAD) + b"end_header\n" + faces[:9])
+    with pytest.raises(PlyError, match="truncated"):
+        read_ply(tmp_path / "c.ply")
+
+
+def test_an_ascii_list_element_before_the_vertices_is_skipped(tmp_path):
+    s = _splats(n=5, extras=False)
+    _ascii_copy(s, tmp_path / "a.ply")
+    head, body = (tmp_path / "a.ply").read_bytes().split(b"end_header\n")
+    head = head.replace(b"element face 1\nproperty list uchar int vertex_indices\n", b"")
+    rows = body.decode().splitlines()[:-1]  # without the face row _ascii_copy puts last
+    raw = head.replace(b"element vertex", FACES_HEAD) + b"end_header\n1 3 0 1 2\n0 4 0 1 2 3\n"
+    (tmp_path / "b.ply").write_bytes(raw + ("\n".join(rows) + "\n").encode())
+    np.testing.assert_array_equal(read_ply(tmp_path / "b.ply").sh, read_ply(tmp_path / "a.ply").sh)
+
+
+def test_end_header_inside_a_comment_is_not_the_end(tmp_path):
+    s = _splats(n=5, extras=False)
+    write_ply(s, tmp_path / "a.ply")
+    raw = (tmp_path / "a.ply").read_bytes().replace(b"format binary_little_endian 1.0\n",
+                                                    b"format binary_little_endian 1.0\ncomment made before end_header "
+                                                    b"was written\n", 1)
+    (tmp_path / "b.ply").write_bytes(raw)
+    np.testing.assert_array_equal(read_ply(tmp_path / "b.ply").sh, s.sh)
