@@ -253,7 +253,7 @@ TRIALS = _schema("trials", "One row per simulated grasp trial (MuJoCo): a hand m
     _f("hold_success", pa.bool_(), "the stricter rule: also held within the displacement and rotation limits in "
        "all six directions"),
     _f("failure", pa.string(), "empty on success; nan_prediction | penetration | few_contacts | pushed_out | "
-       "dropped | sim_warning (MuJoCo warned: not scored)"),
+       "dropped | sim_warning (MuJoCo warned: not scored) | sim_error (the scene or the trial could not run; fails)"),
     _f("fingers_touching", pa.int32(), "fingers (thumb to pinky) touching after closing"),
     *[_f(f"touch_{f}", pa.bool_(), f"the {f} touches the object after closing")
       for f in ("thumb", "index", "middle", "ring", "pinky")],

@@ -52,7 +52,7 @@ class TrialResult:
 
     contact_success: bool
     hold_success: bool
-    failure: str  # "" | nan_prediction | penetration | few_contacts | pushed_out | dropped | sim_warning
+    failure: str  # "" | nan_prediction | penetration | few_contacts | pushed_out | dropped | sim_warning | sim_error
     contacts: dict = field(default_factory=dict)  # finger -> touches after closing
     penetration: float = 0.0  # m, at the start
     displacement: list = field(default_factory=list)  # m per direction

@@ -40,12 +40,24 @@ def _init_worker(asset: HandAsset, physics: Physics, protocol: Protocol, hands: 
 
 
 def _object_task(job: tuple) -> list[dict]:
+    """Every trial of one object; a scene or a trial that cannot run is recorded as a failed trial of its own
+    kind (sim_error), not the end of the stage."""
     obj, collision_row, tests = job
-    base, runner = _WORKER["base"], _WORKER["runner"]
-    mesh = meshes.load_object_mesh(obj, base)
-    mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    depth, parts = MeshDepth(mesh), load_parts(collision_row, base)
-    return [trial_row(g, hand, runner.trial(g, parts, depth, hand)) for g in tests for hand in _WORKER["hands"]]
+    base, runner, hands = _WORKER["base"], _WORKER["runner"], _WORKER["hands"]
+    try:
+        mesh = meshes.load_object_mesh(obj, base)
+        mesh.merge_vertices(merge_tex=True, merge_norm=True)
+        depth, parts = MeshDepth(mesh), load_parts(collision_row, base)
+    except Exception:  # the per-object boundary: a mesh or collision part that cannot be loaded
+        return [trial_row(g, hand, TrialResult.invalid("sim_error")) for g in tests for hand in hands]
+    return [trial_row(g, hand, _trial(runner, g, parts, depth, hand)) for g in tests for hand in hands]
+
+
+def _trial(runner: TrialRunner, g: GraspToTest, parts, depth: MeshDepth, hand: str) -> TrialResult:
+    try:
+        return runner.trial(g, parts, depth, hand)
+    except Exception:  # the per-trial boundary: MuJoCo or the hand model failing on one grasp
+        return TrialResult.invalid("sim_error")
 
 
 def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], asset: HandAsset, physics: Physics,

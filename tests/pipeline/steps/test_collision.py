@@ -14,5 +14,6 @@ def test_a_broken_mesh_is_rejected_and_the_others_decomposed(tmp_path):
     collision, rejects = decompose_objects(pa.Table.from_pylist(rows), DecompositionSettings(), tmp_path / "out",
                                            tmp_path)
     assert collision.column("object_id").to_pylist() == ["box"] and collision.column("method")[0].as_py() == "hull"
-    assert rejects.column("item").to_pylist() == ["broken"] and "cannot decompose" in rejects.column("reason")[0].as_py()
+    assert rejects.column("item").to_pylist() == ["broken"]
+    assert "cannot decompose" in rejects.column("reason")[0].as_py()
     assert (tmp_path / "out" / "box" / "part_00.obj").is_file()

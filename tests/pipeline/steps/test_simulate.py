@@ -1,0 +1,15 @@
+from pipeline.sim.runner import GraspToTest
+from pipeline.steps import simulate as step
+
+
+def _grasp() -> GraspToTest:
+    return GraspToTest(variant="full", method="model", seed=0, grasp_id="g1", object_id="gone", split="test",
+                       hand_rot=None, hand_pose=None, betas=None, hand_trans=None)
+
+
+def test_an_object_whose_scene_cannot_be_built_gives_failed_trials_of_their_own_kind(tmp_path, monkeypatch):
+    monkeypatch.setattr(step, "_WORKER", {"base": tmp_path, "runner": None, "hands": ("mano_capsule", "softhand")})
+    obj = {"object_id": "gone", "mesh_path": "missing.obj", "scale_to_m": 1.0, "center_offset": [0.0, 0.0, 0.0]}
+    rows = step._object_task((obj, {"object_id": "gone", "part_paths": []}, [_grasp()]))
+    assert [(r["hand"], r["failure"], r["hold_success"], r["contact_success"]) for r in rows] == [
+        ("mano_capsule", "sim_error", False, False), ("softhand", "sim_error", False, False)]
