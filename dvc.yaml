@@ -312,6 +312,7 @@ stages:
       - ${evaluate.metrics_dir}
       - ${train.live_dir}
       - ${simulate.out_dir}
+      - ${report.study_table1}
     params:
       - report
       - variants

@@ -178,3 +178,4 @@ report:
   snapshots: 4                  # MuJoCo trial snapshots (per hand: a ground-truth success, a model failure)
   gallery_objects: 24           # objects in the gallery at most (test and zero-shot first); the tables hold all
   backend: auto                 # 3DGS rasteriser of the gallery's grasp renders: auto | cpu | gsplat | reference
+  study_table1: study/published/table1.json  # the study's committed Table I and curve, shown beside this run's

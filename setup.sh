@@ -2,7 +2,7 @@
 # One-command set-up for grasplat.
 #   bash setup.sh repro   install everything, then run the whole pipeline (dvc repro) and say where the report is
 #   bash setup.sh test    install everything, then run the full test suite
-#   bash setup.sh study   install everything, then run the study (study/, about 100 objects), timing each stage
+#   bash setup.sh study   install everything, then run the study (study/, 110 objects), timing each stage
 #   bash setup.sh         install only
 # As root with apt-get, missing system packages (OSMesa, EGL, GL, g++ for the CPU rasteriser) are installed first.
 set -euo pipefail
@@ -65,6 +65,7 @@ case "${1:-}" in
   repro) dvc repro && echo "setup: the report is at $PWD/$(report_path)" ;;
   study) python -m pipeline.study --check
          python -m pipeline.study.timing study/stage_times.json --cwd study -- dvc repro
+         mkdir -p study/published && cp study/metrics/table1.json study/published/table1.json  # the default's report shows it
          echo "setup: the study's report is at $PWD/study/$(report_path study/params.yaml)" ;;
   test) python -m pytest ;;
   "") echo "setup: done; activate with 'source .venv/bin/activate'" ;;

@@ -3,6 +3,7 @@ next to the paper's, simulation outcomes); prints where it is."""
 
 from __future__ import annotations
 
+import json
 import logging
 from pathlib import Path
 
@@ -33,9 +34,11 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"report failed: no objects table in {dirs['tables']} (run the pipeline first)")
     sheet_dirs = [dirs["splats"], *sorted((params["shards"].dir / "fit_objects").glob("shard-*"))]
     hand = load_hand(params["hand"].model, cache=params["hand"].cache_npz)
+    study = Path(section.study_table1) if section.study_table1 else None
     html = report_html(run, hand, dirs["hand"], [d / "side_by_side" for d in sheet_dirs], Path.cwd(),
                        sim.baselines_from, section.snapshots, pick(Physics, sim), pick(Protocol, sim),
-                       section.backend, section.gallery_objects)
+                       section.backend, section.gallery_objects,
+                       json.loads(study.read_text()) if study and study.is_file() else None)
     atomic.write_text(section.out_file, html)
     log.info("report: %d objects, %d trials, %.1f MB", len(run.objects), len(run.trials), len(html) / 1e6)
     print(f"Report: {section.out_file.resolve()}")

@@ -280,3 +280,4 @@ report:
   snapshots: 4
   gallery_objects: 24
   backend: auto
+  study_table1: ''

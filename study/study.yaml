@@ -41,3 +41,5 @@ variants:
   schedule_only_n6: {<<: *sched, train_objects: 6}
   schedule_only_n12: {<<: *sched, train_objects: 12}
   schedule_only_n24: {<<: *sched, train_objects: 24}
+report:
+  study_table1: ""              # the study's own report shows its results once

@@ -245,6 +245,7 @@ class Report:
     snapshots: Index
     gallery_objects: Index
     backend: Backend
+    study_table1: str
 
 
 SECTIONS: dict[str, type] = {

@@ -254,3 +254,34 @@ def simulation_section(trials: list[dict], snapshots: list[tuple[np.ndarray, str
     out.append(table(["method (hand)", *outcomes], listed))
     out += [image(img, caption) for img, caption in snapshots]
     return "".join(out)
+
+
+def _study_rate(simulation: dict, key: str, rule: str) -> str | None:
+    entry = simulation.get(key, {}).get(rule)
+    if entry is None:
+        return None
+    return f"{100 * entry['estimate']:.0f} [{100 * entry['low']:.0f}, {100 * entry['high']:.0f}] n={entry['n']}"
+
+
+def study_section(study: dict) -> str:
+    """The study's committed Table I (errors over seeds, simulated rates), its comparisons and its learning curve,
+    beside this run's; a note when none is published."""
+    if not study:
+        return ("<p>No study results are published here (`bash setup.sh study` runs the study and publishes its "
+                "Table I to <code>study/published/table1.json</code>; README, \"The study\").</p>")
+    reference, sim = study.get("reference", ""), study.get("simulation", {})
+    rows = []
+    for variant, errors in sorted(study.get("variants", {}).items()):
+        spread = [f"{errors[m]['mean']:.2f} ± {errors[m]['sd']:.2f}" for m in ("mje_cm", "rre_deg", "transl_cm")]
+        rates = [_study_rate(sim, f"{variant}/model/{hand}", rule) for hand in HANDS for rule in ("contact", "hold")]
+        rows.append([f"{variant} (model)", *spread, *rates])
+    for method in ("mean", "retrieval"):
+        rows.append([f"{method} grasp (baseline)", None, None, None,
+                     *(_study_rate(sim, f"{reference}/{method}/{hand}", rule) for hand in HANDS
+                       for rule in ("contact", "hold"))])
+    head = ["method", "MJE (cm)", "RRE (deg)", "translation (cm)"] + [
+        f"{name}: {rule} rule %" for name in ("SoftHand-like", "MANO-capsule") for rule in ("contact", "hold")]
+    return (f"<p class=\"note\">The study's results as committed (<code>study/published/table1.json</code>): "
+            f"a larger configuration of the same pipeline (README, \"The study\"), not this run.</p>"
+            f"{table(head, rows)}" + comparisons_section(study) + "<h3>The study's learning curve</h3>"
+            + learning_curve_section(study))

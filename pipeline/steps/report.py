@@ -102,8 +102,9 @@ def gallery_pngs(views: list[dict], grasp_ids: set[str], base: Path) -> dict[str
 
 def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: list[Path], base: Path,
                 baselines_from: str, snapshots: int, physics: Physics, protocol: Protocol,
-                backend: str = "auto", gallery: int = 24) -> str:
-    """The whole self-contained report page; its gallery shows at most gallery objects."""
+                backend: str = "auto", gallery: int = 24, study: dict | None = None) -> str:
+    """The whole self-contained report page; its gallery shows at most gallery objects; with study (the study's
+    published Table I), a section with the study's results beside this run's."""
     truth, predicted = _grasps(run, baselines_from)
     shown = gallery_objects(run.objects, gallery)
     chosen = choose_grasps(shown, truth, predicted)
@@ -133,5 +134,6 @@ def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: l
                                                                    run.table1)),
         ("curve", "Learning curve", sections.learning_curve_section(run.table1)),
         ("simulation", "Simulation", sections.simulation_section(run.trials, shots) + shot_note),
+        *([("study", "The study", sections.study_section(study))] if study is not None else []),
     ])
 

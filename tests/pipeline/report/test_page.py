@@ -1,3 +1,4 @@
+import json
 import re
 
 import numpy as np
@@ -84,3 +85,14 @@ def test_table_one_shows_only_the_variants_trained_on_every_object():
     metrics = {v: {"results": {}, "per_family": {}} for v in ("full", "full_n6")}
     html = sections.results_section(metrics, {}, "full", {"variants": {"full": {}}, "sentences": []})
     assert "full (model)" in html and "full_n6" not in html
+
+
+def test_the_study_section_shows_the_published_table_one_comparisons_and_curve():
+    from tests.conftest import ROOT
+
+    study = json.loads((ROOT / "study" / "published" / "table1.json").read_text())
+    html = sections.study_section(study)
+    full = study["variants"]["full"]["mje_cm"]
+    assert f"{full['mean']:.2f} ± {full['sd']:.2f}" in html and "retrieval grasp (baseline)" in html
+    assert html.count("<svg") == 2 and "Paired simulated trials" in html
+    assert "No study results are published" in sections.study_section({})
