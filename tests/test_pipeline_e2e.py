@@ -109,7 +109,8 @@ def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
     _check_report(tmp_path / "data/report/index.html", objects.num_rows, bool(predicted))
     _check_plots_and_metrics(tmp_path, dvc)
     second = _run(dvc + ["repro"], tmp_path)
-    assert "Running stage" not in second and "up to date" in second
+    ran = re.findall(r"Running stage '([^']+)'", second)
+    assert ran == ["inputs"] and "didn't change, skipping" in second  # inputs fingerprints, then nothing reruns
 
 
 def _check_report(path: Path, objects: int, predictions: bool) -> None:

@@ -13,7 +13,7 @@ from tests.conftest import ROOT
 from tests.stages.test_ingest_stage import run_stage
 
 STAGES = sorted(p.stem for p in (ROOT / "stages").glob("*.py") if p.stem not in ("__init__", "shards"))
-NUMBERS_FROM = {"evaluate": "train"}  # a stage whose own section holds no numbers: the shared section it reads
+NUMBERS_FROM = {"evaluate": "train", "inputs": "ingest"}  # stages whose own section holds no numbers: a shared one
 
 
 def _in_range(kind: type, annotated) -> str:

@@ -63,9 +63,11 @@ def _expanding_root(root) -> None:
 def test_ingest_of_inputs_that_expand_stays_under_1_gb(tmp_path):
     root, out = tmp_path / "root", tmp_path / "tables"
     _expanding_root(root)
-    script = ("import resource, runpy, sys\nsys.argv = ['stages.ingest'] + sys.argv[1:]\ntry:\n"
+    # VmHWM is this process's own peak; ru_maxrss would carry the forking parent's (Linux keeps it over exec)
+    script = ("import runpy, sys\nsys.argv = ['stages.ingest'] + sys.argv[1:]\ntry:\n"
               "    runpy.run_module('stages.ingest', run_name='__main__')\nfinally:\n"
-              "    print('PEAK_KB', resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr)\n")
+              "    peak = [ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM')][0]\n"
+              "    print('PEAK_KB', peak, file=sys.stderr)\n")
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     res = subprocess.run([sys.executable, "-c", script, f"ingest.graspxl_root={root}", f"ingest.out_dir={out}"],
                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
