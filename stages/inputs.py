@@ -7,7 +7,7 @@ import logging
 
 from pipeline.core import atomic
 from pipeline.core.cli import stage_params
-from pipeline.steps.inputs import input_manifest
+from pipeline.steps.inputs import input_manifest, summary
 
 log = logging.getLogger("grasplat.inputs")
 
@@ -20,9 +20,7 @@ def main(argv: list[str] | None = None) -> None:
     manifest = input_manifest(named, tracked={synth.out_dir})
     out = params["inputs"].out_file
     atomic.write_text(out, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-    log.info("inputs: %s -> %s", ", ".join(f"{k} ({v.get('files', 'tracked')} files)" if "files" in v or
-                                            v.get("tracked_by_dvc") else f"{k} (missing)"
-                                            for k, v in manifest.items()) or "none named", out)
+    log.info("inputs: %s -> %s", summary(manifest), out)
 
 
 if __name__ == "__main__":

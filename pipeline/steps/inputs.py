@@ -37,3 +37,10 @@ def input_manifest(named: dict[str, str], tracked: set[Path]) -> dict[str, dict]
         path = Path(value)
         out[key] = {"path": value, "tracked_by_dvc": True} if path in tracked else fingerprint(path)
     return out
+
+
+def summary(manifest: dict[str, dict]) -> str:
+    """One phrase per input of a manifest: its file count, or that DVC tracks it, or that it is missing."""
+    def state(v: dict) -> str:
+        return "missing" if v.get("missing") else "tracked by DVC" if v.get("tracked_by_dvc") else f"{v['files']} files"
+    return ", ".join(f"{k} ({state(v)})" for k, v in manifest.items()) or "none named"

@@ -1,7 +1,7 @@
 import os
 from pathlib import Path
 
-from pipeline.steps.inputs import fingerprint, input_manifest
+from pipeline.steps.inputs import fingerprint, input_manifest, summary
 
 
 def test_a_fingerprint_changes_with_a_file_and_ignores_special_files(tmp_path):
@@ -23,3 +23,9 @@ def test_the_manifest_names_tracked_paths_and_leaves_out_empty_ones(tmp_path):
     manifest = input_manifest(named, tracked={Path("data/embedded")})
     assert manifest["ingest.graspxl_root"] == {"path": "data/embedded", "tracked_by_dvc": True}
     assert "ingest.ycb_root" not in manifest and manifest["hand.model"]["files"] == 1
+
+
+def test_the_summary_names_each_inputs_state():
+    manifest = {"a": {"path": "x", "files": 3}, "b": {"path": "y", "tracked_by_dvc": True},
+                "c": {"path": "z", "missing": True}}
+    assert summary(manifest) == "a (3 files), b (tracked by DVC), c (missing)" and summary({}) == "none named"
