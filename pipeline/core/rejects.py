@@ -4,6 +4,7 @@ tables."""
 from __future__ import annotations
 
 import logging
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -13,10 +14,10 @@ from pipeline.core import tables
 
 
 def display_path(path: Path, base: Path) -> str:
-    """Path relative to base when inside it, else absolute."""
-    path = Path(path).resolve()
+    """Path relative to base when inside it, else absolute; a link is named by its own path, not its target's."""
+    path = Path(os.path.abspath(path))
     try:
-        return path.relative_to(base.resolve()).as_posix()
+        return path.relative_to(os.path.abspath(base)).as_posix()
     except ValueError:
         return path.as_posix()
 

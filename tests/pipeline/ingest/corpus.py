@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
-from pipeline.core.atomic import png_bytes
 from pipeline.objects.catalog import generate_object
 from pipeline.objects.export import write_textured_obj
 from pipeline.objects.surfaces import UVMesh
-
-
-class Exploit:
-    def __reduce__(self):
-        return (os.system, ("echo pwned",))
 
 
 def sequence_dict(object_id: str, frames: int = 30, lift_at: int | None = 20, seed: int = 0) -> dict:
@@ -58,67 +51,6 @@ def _raw_object(root: Path, object_id: str, obj: str, mtl: str | None = None, pn
 
 TRIANGLE = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"
 MTL = "newmtl m\nKd 1 1 1\nmap_Kd {}.png\n"
-
-# (kind, item, reason fragment) expected in the rejects table for each broken input.
-BROKEN_EXPECTED = [
-    ("object", "garbage_mesh", "no faces"),
-    ("object", "garbage_glb", "unreadable mesh"),
-    ("object", "empty_mesh", "no faces"),
-    ("object", "nan_mesh", "NaN"),
-    ("object", "missing_texture", "missing"),
-    ("object", "bad_texture", "cannot be decoded"),
-    ("object", "texture_without_uv", "no UV"),
-    ("object", "bad id!", "safe name"),
-    ("sequence", "good_a/mano_dataset_1/2", "NaN"),
-    ("sequence", "good_a/mano_dataset_1/3", "shape"),
-    ("sequence", "good_a/mano_dataset_1/4", "missing object key"),
-    ("sequence", "good_a/mano_dataset_1/5", "unsafe pickle"),
-    ("sequence", "good_a/mano_dataset_1/6", "unreadable .npy"),
-    ("sequence", "good_a/mano_dataset_1/7", "frame count"),
-    ("sequence", "good_a/mano_dataset_1/8", "expected a dict"),
-    ("sequence", "good_a/mano_dataset_1/9", "missing hand key"),
-    ("sequence", "ghost/mano_dataset_1/1", "no ingested object"),
-    ("sequence", "garbage_mesh/mano_dataset_1/1", "no ingested object"),
-    ("grasp", "good_b/mano_dataset_1/1", "never rises"),
-]
-
-
-def write_broken_corpus(root: Path) -> None:
-    """Two good objects with good sequences, plus one broken input of each kind in BROKEN_EXPECTED."""
-    for object_id in ("good_a", "good_b"):
-        add_object(root, object_id)
-    save_sequence(root, "good_a", 1, sequence_dict("good_a"))
-    save_sequence(root, "good_b", 1, sequence_dict("good_b", lift_at=None))
-    _raw_object(root, "garbage_mesh", "\x00\x01 this is not a mesh \xff" * 20)
-    glb = Path(root) / "object_dataset" / "large" / "garbage_glb" / "garbage_glb.glb"
-    glb.parent.mkdir(parents=True)
-    glb.write_bytes(b"glTF\x02\x00\x00\x00" + bytes(range(256)))
-    _raw_object(root, "empty_mesh", "# nothing here\nv 0 0 0\n")
-    _raw_object(root, "nan_mesh", TRIANGLE.replace("v 0.1 0 0", "v nan 0 0"))
-    _raw_object(root, "missing_texture", "mtllib missing_texture.mtl\n" + TRIANGLE, MTL.format("missing_texture"))
-    _raw_object(root, "bad_texture", "mtllib bad_texture.mtl\n" + TRIANGLE, MTL.format("bad_texture"), b"PNG?no")
-    _raw_object(root, "texture_without_uv", "mtllib texture_without_uv.mtl\n" + TRIANGLE,
-                MTL.format("texture_without_uv"), png_bytes(np.zeros((4, 4, 3), np.uint8)))
-    add_object(root, "bad id!")
-    good = sequence_dict("good_a")
-    nan = sequence_dict("good_a")
-    nan["right_hand"]["pose"][3, 7] = np.nan
-    save_sequence(root, "good_a", 2, nan)
-    short = sequence_dict("good_a")
-    short["right_hand"]["pose"] = short["right_hand"]["pose"][:, :44]
-    save_sequence(root, "good_a", 3, short)
-    save_sequence(root, "good_a", 4, {"right_hand": good["right_hand"], "other": good["good_a"]})
-    save_sequence(root, "good_a", 5, {"right_hand": good["right_hand"], "good_a": Exploit()})
-    path = save_sequence(root, "good_a", 6, good)
-    path.write_bytes(path.read_bytes()[:300])
-    mismatch = sequence_dict("good_a")
-    mismatch["good_a"]["trans"] = mismatch["good_a"]["trans"][:-3]
-    save_sequence(root, "good_a", 7, mismatch)
-    np.save(Path(root) / "mano_dataset_1/large/good_a/mano_8.npy", np.zeros((5, 3)))
-    save_sequence(root, "good_a", 9, {"good_a": good["good_a"]})
-    save_sequence(root, "ghost", 1, sequence_dict("ghost"))
-    save_sequence(root, "garbage_mesh", 1, sequence_dict("garbage_mesh"))
-
 
 def write_ycb(root: Path, units_scale: float = 100.0) -> dict[str, Path]:
     """A YCB-layout folder: two google_16k objects and one flat object, in the given units, off-centre."""

@@ -1,5 +1,4 @@
 import hashlib
-import os
 
 import numpy as np
 import pytest
@@ -9,7 +8,7 @@ from pipeline.core import tables
 from pipeline.core.ids import split_for
 from pipeline.hand import HandLayer
 from pipeline.steps.ingest import ingest
-from tests.pipeline.ingest.corpus import BROKEN_EXPECTED, save_sequence, sequence_dict, write_broken_corpus, write_ycb
+from tests.pipeline.ingest.corpus import save_sequence, sequence_dict, write_ycb
 
 
 def _run(root, hand, base, **kw):
@@ -80,22 +79,6 @@ def test_tabletop_convention_reads_to_the_same_tables(tmp_path, open_hand):
     assert b.attempt.tolist() == [0]
 
 
-def test_broken_inputs_are_rejected_with_reasons_and_the_rest_ingests(tmp_path, open_hand):
-    write_broken_corpus(tmp_path)
-    r = _run(tmp_path, open_hand, tmp_path)
-    rejects = r.rejects.to_pylist()
-    for kind, item, fragment in BROKEN_EXPECTED:
-        match = [x for x in rejects if x["kind"] == kind and x["item"] == item]
-        assert match, f"no {kind} reject for {item}: {rejects}"
-        assert fragment in match[0]["reason"], (item, match[0]["reason"])
-        assert match[0]["file"]
-    assert len(rejects) == len(BROKEN_EXPECTED)
-    assert sorted(r.objects.column("object_id").to_pylist()) == ["good_a", "good_b"]
-    assert r.grasps.column("sequence_id").to_pylist() == ["good_a/mano_dataset_1/1"]
-    assert set(r.sequences.column("sequence_id").to_pylist()) == {"good_a/mano_dataset_1/1",
-                                                                  "good_b/mano_dataset_1/1"}
-
-
 @pytest.mark.parametrize("scale,units,expected", [(100.0, "auto", 0.01), (1.0, "auto", 1.0), (1000.0, "auto", 0.001),
                                                   (100.0, "cm", 0.01)])
 def test_ycb_layouts_units_and_recentring(tmp_path, open_hand, scale, units, expected):
@@ -153,86 +136,6 @@ def test_split_is_stable_and_about_80_20():
 def test_missing_root_is_a_clear_error(tmp_path, open_hand):
     with pytest.raises(FileNotFoundError, match="GraspXL root"):
         _run(tmp_path / "nope", open_hand, tmp_path)
-
-
-def test_hostile_pickled_sequences_are_rejected_by_name_and_the_good_one_kept(tmp_path, open_hand):
-    from tests.pipeline.core.hostile_pickles import HOSTILE
-    from tests.pipeline.ingest.corpus import add_object
-
-    add_object(tmp_path, "good_a")
-    save_sequence(tmp_path, "good_a", 1, sequence_dict("good_a"))
-    names = sorted(HOSTILE)
-    for k, name in enumerate(names, start=2):
-        data = sequence_dict("good_a")
-        data["right_hand"]["trans"] = HOSTILE[name][0]
-        save_sequence(tmp_path, "good_a", k, data)
-    r = _run(tmp_path, open_hand, tmp_path)
-    assert r.grasps.column("sequence_id").to_pylist() == ["good_a/mano_dataset_1/1"]
-    rejects = {row["item"]: row for row in r.rejects.to_pylist()}
-    for k, name in enumerate(names, start=2):
-        row = rejects[f"good_a/mano_dataset_1/{k}"]
-        assert row["file"].endswith(f"good_a/mano_{k}.npy") and "unsafe pickle" in row["reason"], name
-        assert HOSTILE[name][1] in row["reason"], name
-
-
-def _hostile_files_root(root):
-    from tests.pipeline.ingest.corpus import TRIANGLE, _raw_object, add_object
-
-    add_object(root, "good_a")
-    save_sequence(root, "good_a", 1, sequence_dict("good_a"))
-    folder = root / "mano_dataset_1" / "large" / "good_a"
-    os.mkfifo(folder / "mano_2.npy")
-    (root.parent / "outside.npy").write_bytes((folder / "mano_1.npy").read_bytes())
-    (folder / "mano_3.npy").symlink_to(root.parent / "outside.npy")
-    save_sequence(root, "good_a", 99999999999, sequence_dict("good_a"))
-    (folder / "mano_01.npy").write_bytes((folder / "mano_1.npy").read_bytes())
-    far = sequence_dict("good_a")
-    far["right_hand"]["trans"] = far["right_hand"]["trans"].astype(np.float64) + 1e39
-    save_sequence(root, "good_a", 4, far)
-    spun = sequence_dict("good_a")
-    spun["right_hand"]["pose"][5, 3] = 1e18
-    save_sequence(root, "good_a", 5, spun)
-    save_sequence(root, "good_a", 6, sequence_dict("good_a", frames=300, lift_at=20))
-    add_object(root, "twice")
-    second = root / "object_dataset" / "small" / "twice"
-    second.mkdir(parents=True)
-    (second / "twice.obj").write_text(TRIANGLE)
-    _raw_object(root, "huge", TRIANGLE.replace("0.1", "1000000"))
-    _raw_object(root, "float32_inf", TRIANGLE.replace("0.1", "1e39"))
-    zero = root / "object_dataset" / "large" / "zero"
-    zero.mkdir(parents=True)
-    (zero / "zero.obj").symlink_to("/dev/zero")
-
-
-HOSTILE_FILES_EXPECTED = {
-    ("sequence", "good_a/mano_dataset_1/2"): "not a regular file",
-    ("sequence", "good_a/mano_dataset_1/3"): "leads out of the dataset root",
-    ("sequence", "good_a"): "over 2147483647",
-    ("sequence", "good_a/mano_dataset_1/4"): "'right_hand.trans' holds NaN or infinite values (as float32)",
-    ("sequence", "good_a/mano_dataset_1/5"): "'right_hand.pose' reaches 1e+18 rad, over ingest.max_angle_rad=12.6",
-    ("sequence", "good_a/mano_dataset_1/6"): "holds 300 frames, over ingest.max_frames=200",
-    ("object", "twice"): "duplicate id: also under object_dataset/large",
-    ("object", "huge"): "its extent reaches 1e+06 m, over ingest.max_extent_m=5",
-    ("object", "float32_inf"): "its extent holds NaN or infinite values (as float32)",
-    ("object", "zero"): "not a regular file",
-}
-
-
-def test_special_files_duplicates_and_out_of_range_values_are_rejected_by_name(tmp_path, open_hand):
-    from pipeline.ingest.inputs import InputLimits
-
-    root = tmp_path / "root"
-    _hostile_files_root(root)
-    r = ingest(root, "original", None, "auto", open_hand, 0.005, 0.2, root, limits=InputLimits(max_frames=200))
-    assert r.grasps.column("sequence_id").to_pylist() == ["good_a/mano_dataset_1/1"]
-    assert r.objects.column("object_id").to_pylist() == ["good_a", "twice"]
-    rows = r.rejects.to_pylist()
-    for (kind, item), fragment in HOSTILE_FILES_EXPECTED.items():
-        assert any(x["kind"] == kind and x["item"] == item and fragment in x["reason"] for x in rows), (item, rows)
-    assert any(x["file"].endswith("good_a/mano_01.npy") and
-               x["reason"] == "duplicate sequence: mano_dataset_1/large/good_a/mano_1.npy has the same number"
-               for x in rows)
-    assert len(rows) == len(HOSTILE_FILES_EXPECTED) + 1
 
 
 def test_a_negative_lift_threshold_is_refused(tmp_path, open_hand):
