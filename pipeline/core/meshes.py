@@ -169,10 +169,30 @@ def _pixel_cap() -> Iterator[None]:
         Image.MAX_IMAGE_PIXELS = before
 
 
+def _ply_source(path: Path) -> io.BytesIO:
+    """A PLY file for trimesh, its header's comments holding 'end_header' dropped (trimesh ends the header at the
+    first such bytes); a TextureFile outside the object's folder raises MeshError."""
+    data, kept, offset = path.read_bytes(), [], 0
+    for line in io.BytesIO(data):
+        offset += len(line)
+        if line.strip() == b"end_header":
+            return io.BytesIO(b"".join(kept) + line + data[offset:])
+        text = line.decode("latin1")
+        if "texturefile" in text.lower():
+            name = text[text.lower().index("texturefile") + 11:].strip()
+            _inside(path.parent, path.parent, name, f"texture {name!r} named in {path.name}")
+        if not (text.split(maxsplit=1)[:1] == ["comment"] and "end_header" in text):
+            kept.append(line)
+    return io.BytesIO(data)
+
+
 def _as_mesh(path: Path) -> trimesh.Trimesh:
+    ply = path.suffix.lower() == ".ply"
+    source = _ply_source(path) if ply else path
     try:
         with _pixel_cap():
-            loaded = trimesh.load(path, force="mesh", process=False)
+            loaded = trimesh.load(source, file_type="ply" if ply else None,
+                                  resolver=trimesh.resolvers.FilePathResolver(path), force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds for broken files
         raise MeshError(f"unreadable mesh: {type(exc).__name__}: {exc}".splitlines()[0]) from None
     if not isinstance(loaded, trimesh.Trimesh):

@@ -105,3 +105,13 @@ def test_material_files_outside_the_objects_folder_are_refused(tmp_path, mtllib,
     folder = tmp_path / "obj"
     with pytest.raises(meshes.MeshError, match="lies outside the object's folder"):
         meshes.load_mesh(_obj_with_mtl(folder, mtllib, map_kd), "box")
+
+
+def test_ply_texture_files_outside_the_objects_folder_are_refused(tmp_path):
+    path = tmp_path / "obj" / "ball.ply"
+    path.parent.mkdir()
+    trimesh.creation.icosphere(subdivisions=1, radius=0.04).export(path)
+    head, body = path.read_bytes().split(b"end_header\n", 1)
+    path.write_bytes(head + b"comment TextureFile ../secret.png\nend_header\n" + body)
+    with pytest.raises(meshes.MeshError, match="texture '../secret.png' named in ball.ply lies outside"):
+        meshes.load_mesh(path, "ball")
