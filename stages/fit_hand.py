@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from pipeline.core import tables
+from pipeline.core import atomic, tables
 from pipeline.core.cli import stage_params
 from pipeline.core.settings import pick
 from pipeline.hand import HandAssetError, load_hand
@@ -15,11 +15,12 @@ from pipeline.splat.ply import write_ply
 from pipeline.steps.fit_hand import fit_hand_views, grasp_check, write_pairs
 
 log = logging.getLogger("grasplat.fit_hand")
+OUTPUTS = {"hand.ply", "hand_fit.parquet", "side_by_side.png", "grasp_check.parquet", "grasp_check.png"}
 
 
 def main(argv: list[str] | None = None) -> None:
     params = stage_params("fit_hand", __doc__, argv, shared=("hand",))
-    section, hand_params, out = params["fit_hand"], params["hand"], params["fit_hand"].out_dir
+    section, hand_params = params["fit_hand"], params["hand"]
     try:
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         views = tables.read_table(section.renders_dir / "views.parquet")
@@ -29,15 +30,17 @@ def main(argv: list[str] | None = None) -> None:
     except (FileNotFoundError, HandAssetError) as exc:
         raise SystemExit(f"fit_hand failed: missing input {exc} (run the stages before it first)") from None
     try:
+        atomic.check_own_folder(section.out_dir, OUTPUTS)
         model, scores, pairs = fit_hand_views(asset, views, poses, pick(HandFitSettings, section), Path.cwd())
     except ValueError as exc:
         raise SystemExit(f"fit_hand failed: {exc}") from None
-    write_ply(to_splats(model, asset), out / "hand.ply")
-    tables.write_table(scores, out / "hand_fit.parquet")
-    write_pairs(out / "side_by_side.png", pairs, scores.column("psnr").to_pylist())
     check, check_pairs = grasp_check(asset, model, grasps, views, splats, Path.cwd(), section.backend)
-    tables.write_table(check, out / "grasp_check.parquet")
-    write_pairs(out / "grasp_check.png", check_pairs, check.column("psnr").to_pylist())
+    with atomic.output_set(section.out_dir, OUTPUTS) as out:
+        write_ply(to_splats(model, asset), out / "hand.ply")
+        tables.write_table(scores, out / "hand_fit.parquet")
+        write_pairs(out / "side_by_side.png", pairs, scores.column("psnr").to_pylist())
+        tables.write_table(check, out / "grasp_check.parquet")
+        write_pairs(out / "grasp_check.png", check_pairs, check.column("psnr").to_pylist())
     mean = lambda t: sum(t.column("psnr").to_pylist()) / max(1, t.num_rows)  # noqa: E731
     log.info("fit_hand: %d Gaussians; held-out poses %.2f dB over %d views; grasp views from 3DGS %.2f dB over %d",
              len(model), mean(scores), scores.num_rows, mean(check), check.num_rows)

@@ -74,9 +74,25 @@ def read_pngs(rows: list[dict], base: Path, column: str = "image") -> list[bytes
     return [png["bytes"] for png in read_images(rows, base, column)]
 
 
+def png_size(data: bytes) -> tuple[int, int]:
+    """(width, height) from a PNG's header, without decoding it; (0, 0) when data is not a PNG."""
+    if data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
+        return 0, 0
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+def _check_size(png: dict, row: dict, path: str) -> None:
+    """Refuse a PNG whose size is not its views-table row's (an images file from another run)."""
+    if "width" in row and png_size(png["bytes"]) != (row["width"], row["height"]):
+        width, height = png_size(png["bytes"])
+        raise ValueError(f"{path}: view {row['view_id']!r} is {width}x{height} px, its views table says "
+                         f"{row['width']}x{row['height']} (the images and the table come from different runs: run "
+                         "the render stage again)")
+
+
 def read_images(rows: list[dict], base: Path, column: str = "image") -> list[dict]:
     """The {bytes, path} structs in column (image, depth or mask) of views-table rows, in their order; raises
-    FileNotFoundError or KeyError naming the images file that lacks a view."""
+    FileNotFoundError or KeyError naming the images file that lacks a view, ValueError for one of another size."""
     if column not in tables.IMAGE_COLUMNS:
         raise ValueError(f"no image column {column!r}: one of {', '.join(tables.IMAGE_COLUMNS)}")
     wanted: dict[tuple[str, int], list[tuple[int, int]]] = {}
@@ -92,6 +108,7 @@ def read_images(rows: list[dict], base: Path, column: str = "image") -> list[dic
         structs = pq.ParquetFile(path).read_row_group(group, columns=[column]).column(0)
         for k, row in items:
             out[k] = structs[row].as_py()
+            _check_size(out[k], rows[k], path)
     return out
 
 

@@ -49,11 +49,16 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
     over workers processes, writing their PNGs into out/images.parquet and one sheet per object in out/sheets/.
 
     Returns the views, hand_poses and rejects tables; the views name the images file under final_dir (out when
-    None), the folder out becomes once the stage's output set is complete.
+    None), the folder out becomes once the stage's output set is complete. A grasp of an object the objects table
+    lacks (tables of different runs) is a reject.
     """
     by_object: dict[str, list[dict]] = {}
+    rejects, known = Rejects("render"), set(objects.column("object_id").to_pylist())
     for g in grasps.to_pylist():
         by_object.setdefault(g["object_id"], []).append(g)
+        if g["object_id"] not in known:
+            rejects.add("grasp", g["sequence_id"], "grasps.parquet", f"its object {g['object_id']!r} is not in the "
+                        "objects table (the tables come from different runs: run the ingest stage again)")
     grasp_poses = np.array(grasps.column("hand_pose").to_pylist(), np.float64).reshape(-1, 45) + asset.hands_mean
     poses = hand_pose_set(asset, grasp_poses, s.hand_poses, s.heldout_every)
     rows = []
@@ -69,7 +74,6 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
                           gpu=os.environ.get("PYOPENGL_PLATFORM") == "egl")
     if "renderer" in _WORKER:  # the work ran in this process
         _WORKER.pop("renderer").close()
-    rejects = Rejects("render")
     for obj_rows, problems in results:
         rows += obj_rows
         for problem in problems:

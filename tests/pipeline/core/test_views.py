@@ -54,3 +54,12 @@ def test_the_file_names_its_image_columns_for_hugging_face(tmp_path):
     schema = pq.read_schema(tmp_path / "images.parquet")
     assert schema.metadata[b"huggingface"].decode() == tables.HF_IMAGE_FEATURES
     assert schema.field("image").type == tables.png_struct()
+
+
+def test_images_of_another_size_than_the_views_table_says_are_refused(tmp_path):
+    views.write_images(_rows(2), tmp_path / "images.parquet")
+    row = {"view_id": "o-object-001", "images_file": "images.parquet"}
+    assert views.png_size(views.read_pngs([row], tmp_path)[0]) == (4, 4)
+    assert len(views.read_pngs([row | {"width": 4, "height": 4}], tmp_path, "mask")) == 1
+    with pytest.raises(ValueError, match=r"images.parquet: view 'o-object-001' is 4x4 px, its views table says 8x8"):
+        views.read_pngs([row | {"width": 8, "height": 8}], tmp_path, "depth")

@@ -92,6 +92,15 @@ def test_a_broken_mesh_lands_in_rejects(one_object_dataset, open_hand, tmp_path)
     assert views.num_rows == 14 + 8  # the good object and the hand still rendered
 
 
+def test_a_grasp_of_an_object_the_objects_table_lacks_is_a_reject(one_object_dataset, open_hand, tmp_path):
+    root, t = one_object_dataset
+    views, _, rejects = _render(one_object_dataset, open_hand, tmp_path, t.objects.slice(0, 0))
+    rows = rejects.to_pylist()
+    assert [r["kind"] for r in rows] == ["grasp"] * t.grasps.num_rows
+    assert f"its object {t.grasps['object_id'][0].as_py()!r} is not in the objects table" in rows[0]["reason"]
+    assert set(views.column("kind").to_pylist()) == {"hand"}
+
+
 def test_worker_processes_give_the_same_views(one_object_dataset, open_hand, tmp_path):
     root, t = one_object_dataset
     copy = {**t.objects.to_pylist()[0], "object_id": "box_copy"}
