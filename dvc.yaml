@@ -110,6 +110,8 @@ stages:
         - pipeline/core
         - pipeline/steps/__init__.py
         - pipeline/steps/fit_objects.py
+        - pipeline/model/__init__.py
+        - pipeline/model/splits.py
         - pipeline/splat
         - ${ingest.out_dir}
         - ${render.out_dir}
@@ -117,6 +119,7 @@ stages:
       params:
         - fit_objects
         - shards.ids
+        - train.zeroshot_family
       outs:
         - ${shards.dir}/fit_objects/shard-${item}
   fit_objects_merge:

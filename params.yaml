@@ -63,11 +63,13 @@ fit_objects:
   out_dir: data/splats          # objects/<id>.ply, splats.parquet, rejects.parquet, side_by_side/<id>.png
   gaussians: 8000               # initial Gaussians per object, on the mesh surface (densification adds more)
   sh_degree: 2                  # colour SH degree, 0-3
-  iterations: 600               # optimiser steps per object, one random training view each
+  iterations: 400               # optimiser steps per object, one random training view each (lowest held-out
+                                # PSNR 30.4 dB at 400 here, 30.9 at 600)
   backend: auto                 # rasteriser: auto (gsplat on CUDA, else the C++ CPU kernel) | cpu | gsplat | reference
   seed: 0
   only: []                      # object ids to fit; empty fits all
-  splits: [train, val, test, zeroshot]  # fit only objects of these splits (the photometric loss: train, val)
+  splits: [train, val]          # the sets training renders (train: L_img, val: its validation L_img); add test,
+                                # zeroshot (train.zeroshot_family counts as zeroshot) for the gallery's 3DGS renders
   shard: 0                      # which of shards.count this run fits (dvc.yaml sets it per shard)
   workers: 2                    # local worker processes (one torch thread each); 1 fits in-process
 fit_hand:
@@ -117,8 +119,9 @@ train:
   seeds: [0, 1, 2]              # each variant trains once per seed (models/<variant>/seed-<k>/); intervals over them
   head_width: 128               # the head's transformer width (its MLP twice that); widen at the paper's scale
   head_layers: 2                # the head's encoder and decoder layers (each)
-  photometric_warmup: 10        # epochs of the MANO loss alone before the schedule starts (the paper: 0)
-  epochs: 20                    # the kept epoch is the one with the lowest validation MJE
+  photometric_warmup: 0         # epochs of the MANO loss alone before the schedule starts (the paper's 0; chosen
+                                # on validation, README "Choices")
+  epochs: 12                    # the kept epoch is the one with the lowest validation MJE (5-8 in 20-epoch runs)
   batch_size: 16                # images per step
   lr: 0.001                     # the head's MLP and a trainable CNN (the paper: 1e-5 for its DINOv2)
   attention_lr: 0.0001          # the head's transformer, queries, projection, heatmap sharpness (1e-3 collapses it)

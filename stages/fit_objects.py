@@ -17,7 +17,7 @@ OUTPUTS = {"objects", "side_by_side", "splats.parquet", "rejects.parquet"}  # on
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("fit_objects", __doc__, argv, shared=("shards",))
+    params = stage_params("fit_objects", __doc__, argv, shared=("shards", "train"))
     section = params["fit_objects"]
     try:
         atomic.check_own_folder(section.out_dir, OUTPUTS)
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> None:
     with atomic.output_set(section.out_dir, OUTPUTS) as staging:
         splats, rejects = fit_objects(objects, views, pick(ObjectFitSettings, section), staging, Path.cwd(),
                                       only=only, workers=section.workers, splits=tuple(section.splits),
-                                      final_dir=section.out_dir)
+                                      final_dir=section.out_dir, zeroshot_family=params["train"].zeroshot_family)
         tables.write_table(splats, staging / "splats.parquet")
         tables.write_table(rejects, staging / "rejects.parquet")
     psnr = splats.column("psnr").to_pylist()

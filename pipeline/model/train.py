@@ -39,7 +39,7 @@ class TrainSettings:
     1e-2 and the step decay (x0.7) are the paper's. alpha_schedule without photometric is the schedule-only
     control: L_mano weighted by the alpha schedule, no L_img."""
 
-    epochs: int = 20
+    epochs: int = 12
     batch_size: int = 16
     lr: float = 1e-3
     attention_lr: float = 1e-4
@@ -48,7 +48,7 @@ class TrainSettings:
     lr_gamma: float = 0.7
     photometric: bool = True
     alpha_schedule: bool = True  # weight L_mano by the alpha schedule (with L_img: the paper's loss)
-    photometric_warmup: int = 10  # epochs of the MANO loss alone before the alpha schedule starts (the paper: 0)
+    photometric_warmup: int = 0  # epochs of the MANO loss alone before the alpha schedule starts (the paper's 0)
     photometric_samples: int = 2  # batch members rendered for L_img per step (rendering dominates the step)
     render_size: int = 96
     photometric_crop: bool = True  # the grasp views' square around hand and object (else the whole view)

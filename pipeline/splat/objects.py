@@ -30,7 +30,7 @@ class ObjectFitSettings:
 
     gaussians: int = 8000
     sh_degree: int = 2
-    iterations: int = 600
+    iterations: int = 400
     backend: str = "auto"
     seed: int = 0
     sheet_views: int = 4  # held-out views on the side-by-side sheet

@@ -13,6 +13,7 @@ from pipeline.core import tables
 from pipeline.core.executor import map_ordered
 from pipeline.core.preview import write_side_by_side
 from pipeline.core.rejects import Rejects, display_path
+from pipeline.model.splits import set_of
 from pipeline.splat.objects import RUN_TIMES, ObjectFitSettings, fit_object
 from pipeline.splat.ply import write_ply
 
@@ -49,18 +50,21 @@ def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
 
 def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: Path, base: Path,
                 only: list[str] | None = None, workers: int = 1, splits: tuple[str, ...] | None = None,
-                final_dir: Path | None = None) -> tuple[pa.Table, pa.Table]:
-    """Fit every object (or those in only, of the given splits) that has object views, writing under out; returns
-    the splats table (naming the PLYs under final_dir, out when None: what out becomes once the stage's set is
+                final_dir: Path | None = None, zeroshot_family: str = "") -> tuple[pa.Table, pa.Table]:
+    """Fit every object (or those in only, of the given sets as training sees them: train, val, test, zeroshot,
+    the generated zeroshot_family counted as zeroshot) that has object views, writing under out; returns the
+    splats table (naming the PLYs under final_dir, out when None: what out becomes once the stage's set is
     complete) and the rejects table."""
     by_object: dict[str, list[dict]] = {}
     for r in views.to_pylist():
         if r["kind"] == "object":
             by_object.setdefault(r["object_id"], []).append(r)
     rejects = Rejects("fit_objects")
-    todo = []
-    for obj in objects.to_pylist():
-        if (only is not None and obj["object_id"] not in only) or (splits is not None and obj["split"] not in splits):
+    todo, rows_in = [], objects.to_pylist()
+    has_ycb = any(o["split"] == "zeroshot" for o in rows_in)
+    for obj in rows_in:
+        chosen = splits is None or set_of(obj["split"], obj["object_id"], zeroshot_family, has_ycb) in splits
+        if (only is not None and obj["object_id"] not in only) or not chosen:
             continue
         if obj["object_id"] in by_object:
             todo.append((obj, sorted(by_object[obj["object_id"]], key=lambda r: r["view_id"])))
