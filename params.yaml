@@ -68,8 +68,8 @@ fit_objects:
   backend: auto                 # rasteriser: auto (gsplat on CUDA, else the C++ CPU kernel) | cpu | gsplat | reference
   seed: 0
   only: []                      # object ids to fit; empty fits all
-  splits: [train, val]          # the sets training renders (train: L_img, val: its validation L_img); add test,
-                                # zeroshot (train.zeroshot_family counts as zeroshot) for the gallery's 3DGS renders
+  splits: [train, val, test]    # the sets to fit (train: L_img, val: its validation L_img, test: the report's 3DGS
+                                # renders of predictions); zeroshot (train.zeroshot_family counts) is left out
   shard: 0                      # which of shards.count this run fits (dvc.yaml sets it per shard)
   workers: 2                    # local worker processes (one torch thread each); 1 fits in-process
 fit_hand:
