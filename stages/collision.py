@@ -5,11 +5,11 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from pipeline.core import tables
+from pipeline.core import atomic, tables
 from pipeline.core.cli import stage_params
 from pipeline.core.settings import pick
 from pipeline.sim.collision import CACHE_FOLDER, DecompositionSettings
-from pipeline.steps.collision import decompose_objects
+from pipeline.steps.collision import decompose_objects, own_names
 
 log = logging.getLogger("grasplat.collision")
 
@@ -22,10 +22,16 @@ def main(argv: list[str] | None = None) -> None:
     except FileNotFoundError as exc:
         raise SystemExit(f"collision failed: missing input {exc} (run the ingest stage first)") from None
     cache = params["synthesize"].report_dir / CACHE_FOLDER  # the synthesiser's check's decompositions
-    collision, rejects = decompose_objects(objects, pick(DecompositionSettings, section), section.out_dir, Path.cwd(),
-                                           workers=section.workers, cache=cache if cache.is_dir() else None)
-    tables.write_table(collision, section.out_dir / "collision.parquet")
-    tables.write_table(rejects, section.out_dir / "rejects.parquet")
+    try:
+        names = own_names(section.out_dir, objects.column("object_id").to_pylist())
+        with atomic.output_set(section.out_dir, names) as out:
+            collision, rejects = decompose_objects(objects, pick(DecompositionSettings, section), out, Path.cwd(),
+                                                   workers=section.workers, cache=cache if cache.is_dir() else None,
+                                                   final_dir=section.out_dir)
+            tables.write_table(collision, out / "collision.parquet")
+            tables.write_table(rejects, out / "rejects.parquet")
+    except ValueError as exc:
+        raise SystemExit(f"collision failed: {exc}") from None
     methods = collision.column("method").to_pylist()
     log.info("collision: %d objects (%s), %d rejects -> %s", collision.num_rows,
              ", ".join(f"{m} {methods.count(m)}" for m in ("hull", "coacd", "hull_fallback")), rejects.num_rows,

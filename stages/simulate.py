@@ -17,6 +17,19 @@ from pipeline.sim.trial import Protocol
 from pipeline.steps.simulate import accuracy, saved_scenes, simulate
 
 log = logging.getLogger("grasplat.simulate")
+OUTPUTS = {"trials.parquet", "mjcf"}  # the stage's output set in simulate.out_dir (mjcf/ on request)
+
+
+def write_trials(out_dir: Path, trials, scenes: list) -> None:
+    """The trials table and the requested MJCF scenes, swapped into out_dir as one set."""
+    with atomic.output_set(out_dir, OUTPUTS) as out:
+        tables.write_table(trials, out / "trials.parquet")
+        for name, xml, files in scenes:
+            for rel, data in files.items():
+                atomic.write_bytes(out / "mjcf" / rel, data)
+            atomic.write_text(out / "mjcf" / name, xml)
+    for name, _, _ in scenes:
+        log.info("scene for the viewer: python -m mujoco.viewer --mjcf=%s", out_dir / "mjcf" / name)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -28,6 +41,10 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit(f"simulate failed: simulate.variants {tried} and baselines_from "
                          f"{section.baselines_from!r} must name variants of params.yaml, baselines_from among "
                          f"them (variants: {', '.join(params['variants'])})")
+    try:
+        atomic.check_own_folder(section.out_dir, OUTPUTS)
+    except ValueError as exc:
+        raise SystemExit(f"simulate failed: {exc}") from None
     try:
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         objects = tables.read_table(section.tables_dir / "objects.parquet")
@@ -45,18 +62,13 @@ def main(argv: list[str] | None = None) -> None:
         if variant == section.baselines_from:  # the baselines once, from the variant's first seed
             tests += from_predictions(table, grasps, views, ("mean", "retrieval"), first_seed_only=True)
     physics, protocol = pick(Physics, section), pick(Protocol, section)
-    trials = simulate(objects, collision, tests, asset, physics, protocol, base, tuple(section.hands),
-                      workers=section.workers)
-    tables.write_table(trials, section.out_dir / "trials.parquet")
     try:
         scenes = saved_scenes(section.save_mjcf, tests, objects, collision, asset, physics, protocol, base)
     except ValueError as exc:
         raise SystemExit(f"simulate failed: {exc}") from None
-    for name, xml, files in scenes:
-        for rel, data in files.items():
-            atomic.write_bytes(section.out_dir / "mjcf" / rel, data)
-        atomic.write_text(section.out_dir / "mjcf" / name, xml)
-        log.info("scene for the viewer: python -m mujoco.viewer --mjcf=%s", section.out_dir / "mjcf" / name)
+    trials = simulate(objects, collision, tests, asset, physics, protocol, base, tuple(section.hands),
+                      workers=section.workers)
+    write_trials(section.out_dir, trials, scenes)
     result = accuracy(trials)
     atomic.write_text(section.metrics_file, json.dumps(result, indent=2, sort_keys=True) + "\n")
     for key, value in result.items():

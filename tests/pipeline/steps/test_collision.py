@@ -17,3 +17,15 @@ def test_a_broken_mesh_is_rejected_and_the_others_decomposed(tmp_path):
     assert rejects.column("item").to_pylist() == ["broken"]
     assert "cannot decompose" in rejects.column("reason")[0].as_py()
     assert (tmp_path / "out" / "box" / "part_00.obj").is_file()
+
+
+def test_the_stage_s_folder_may_hold_its_tables_and_part_folders_only(tmp_path):
+    from pipeline.steps.collision import own_names
+
+    (tmp_path / "old_object").mkdir()
+    (tmp_path / "old_object" / "part_00.obj").write_text("v 0 0 0\n")
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "todo.txt").write_text("mine")
+    names = own_names(tmp_path, ["box_000"])
+    assert names == {"collision.parquet", "rejects.parquet", "box_000", "old_object"}  # not notes/
+    assert own_names(tmp_path / "absent", []) == {"collision.parquet", "rejects.parquet"}
