@@ -64,7 +64,7 @@ fit_objects:
   gaussians: 8000               # initial Gaussians per object, on the mesh surface (densification adds more)
   sh_degree: 2                  # colour SH degree, 0-3
   iterations: 400               # optimiser steps per object, one random training view each (lowest held-out
-                                # PSNR 30.4 dB at 400 here, 30.9 at 600)
+                                # PSNR 30.0 dB at 400 here, 30.6 at 600)
   backend: auto                 # rasteriser: auto (gsplat on CUDA, else the C++ CPU kernel) | cpu | gsplat | reference
   seed: 0
   only: []                      # object ids to fit; empty fits all
@@ -121,7 +121,7 @@ train:
   head_layers: 2                # the head's encoder and decoder layers (each)
   photometric_warmup: 0         # epochs of the MANO loss alone before the schedule starts (the paper's 0; chosen
                                 # on validation, README "Choices")
-  epochs: 12                    # the kept epoch is the one with the lowest validation MJE (5-8 in 20-epoch runs)
+  epochs: 12                    # the kept epoch is the one with the lowest validation MJE (7-8 in 20-epoch runs)
   batch_size: 16                # images per step
   lr: 0.001                     # the head's MLP and a trainable CNN (the paper: 1e-5 for its DINOv2)
   attention_lr: 0.0001          # the head's transformer, queries, projection, heatmap sharpness (1e-3 collapses it)
