@@ -1,6 +1,8 @@
 import os
 import pickle
 import re
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -8,6 +10,7 @@ import torch
 
 from pipeline.hand import HandLayer, load_hand
 from pipeline.hand.asset import HandAssetError
+from tests.conftest import ROOT
 from tests.pipeline.core.hostile_pickles import HOSTILE
 from tests.pipeline.hand.mano_like_pickle import SparseState, mano_like_dict, write_mano_like_pickle
 
@@ -89,6 +92,22 @@ def test_memory_unsafe_arrays_in_a_mano_file_are_refused_naming_it(tmp_path, ope
     expected = rf"^{re.escape(str(path))}: unsafe pickle: .*{re.escape(HOSTILE[name][1])}"
     with pytest.raises(HandAssetError, match=expected):
         load_hand(path)
+
+
+def test_no_memory_unsafe_mano_file_ends_the_process_with_a_signal(tmp_path, open_hand):
+    for name, (value, _) in HOSTILE.items():
+        data = mano_like_dict(open_hand)
+        data["weights"] = value
+        write_mano_like_pickle(data, tmp_path / f"{name}.pkl")
+    script = ("import sys, pathlib\nfrom pipeline.hand import load_hand\n"
+              "from pipeline.hand.asset import HandAssetError\n"
+              "for p in sorted(pathlib.Path(sys.argv[1]).glob('*.pkl')):\n"
+              "    try:\n        load_hand(p)\n        print('LOADED', p.name)\n"
+              "    except HandAssetError as exc:\n        assert str(p) in str(exc), exc\n")
+    run = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, timeout=300,
+                         env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert run.returncode == 0, run.stderr[-2000:]  # a signal would be a negative return code
+    assert "LOADED" not in run.stdout
 
 
 @pytest.mark.parametrize("content", [b"", b"hello, this is text\n", "truncated"])
