@@ -7,6 +7,8 @@ import json
 import logging
 from pathlib import Path
 
+import pyarrow as pa
+
 from pipeline.core import atomic, tables
 from pipeline.core.cli import stage_params
 from pipeline.core.settings import pick
@@ -20,7 +22,7 @@ log = logging.getLogger("grasplat.simulate")
 OUTPUTS = {"trials.parquet", "mjcf"}  # the stage's output set in simulate.out_dir (mjcf/ on request)
 
 
-def write_trials(out_dir: Path, trials, scenes: list) -> None:
+def write_trials(out_dir: Path, trials: pa.Table, scenes: list[tuple[str, str, dict]]) -> None:
     """The trials table and the requested MJCF scenes, swapped into out_dir as one set."""
     with atomic.output_set(out_dir, OUTPUTS) as out:
         tables.write_table(trials, out / "trials.parquet")

@@ -50,4 +50,3 @@ def own_names(out_dir: Path, object_ids: list[str]) -> set[str]:
                and all(f.name.startswith("part_") and f.suffix == ".obj" for f in d.iterdir())} \
         if Path(out_dir).is_dir() else set()
     return {"collision.parquet", "rejects.parquet", *object_ids, *earlier}
-
