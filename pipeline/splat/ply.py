@@ -2,7 +2,9 @@
 
 Written layout: binary little-endian float32 properties x y z nx ny nz f_dc_0..2 f_rest_0..(3K-4) opacity
 scale_0..2 rot_0..3 (K = (degree + 1)^2 spherical-harmonic coefficients per channel; f_rest is
-channel-major), then any extra per-Gaussian properties (a face index, say). Opacity is a logit,
+channel-major; nx ny nz only when the model has normals: a file read without them is written without them),
+then any extra per-Gaussian properties (a face index, say). Header comments and obj_info lines are kept, so an
+INRIA-layout file read and written back comes out byte for byte. Opacity is a logit,
 scales are logs, rot is an unnormalised w, x, y, z quaternion; colour = 0.28209479 * SH0 + 0.5.
 Infinite opacity logits, which some real files hold, are clamped to +-OPACITY_LOGIT_LIMIT; NaN
 anywhere, or infinity elsewhere, is refused. Read also: big-endian and ASCII files, elements before or after
@@ -42,9 +44,10 @@ class Splats:
     log_scales: np.ndarray  # [N, 3]
     opacity_logits: np.ndarray  # [N]
     sh: np.ndarray  # [N, K, 3] spherical-harmonic coefficients, K = (degree + 1)^2
-    normals: np.ndarray  # [N, 3] (unused by renderers, kept for round trips)
+    normals: np.ndarray | None  # [N, 3] (unused by renderers, kept for round trips); None: the file had none
     extras: dict[str, np.ndarray] = field(default_factory=dict)  # name -> [N] extra properties
     comments: dict[str, str] = field(default_factory=dict)  # header lines "comment key=value"
+    notes: tuple[str, ...] = ()  # the header's other comment and obj_info lines, verbatim, in file order
 
     @property
     def degree(self) -> int:
@@ -60,11 +63,12 @@ def _header_end(raw: bytes) -> int:
     return match.start() if match else -1
 
 
-def _comments(raw: bytes) -> dict[str, str]:
-    """The header's "comment key=value" lines (other comments are ignored)."""
+def _comments(raw: bytes) -> tuple[dict[str, str], tuple[str, ...]]:
+    """The header's "comment key=value" lines as a dict, and its other comment and obj_info lines verbatim."""
     head = raw[: max(0, _header_end(raw))].decode("ascii", errors="replace").splitlines()
     pairs = [ln[len("comment "):].split("=", 1) for ln in head if ln.startswith("comment ") and "=" in ln]
-    return {k.strip(): v.strip() for k, v in pairs}
+    notes = tuple(ln for ln in head if ln.startswith(("comment ", "obj_info")) and "=" not in ln)
+    return {k.strip(): v.strip() for k, v in pairs}, notes
 
 
 @dataclass
@@ -199,7 +203,10 @@ def read_ply(path: Path) -> Splats:
     layout (decompressed); raises PlyError naming the problem."""
     path = Path(path)
     raw = path.read_bytes()
-    fmt, elements, offset = _header(raw)
+    try:
+        fmt, elements, offset = _header(raw)
+    except PlyError as exc:
+        raise PlyError(f"{path}: {exc}") from None
     names = {e.name for e in elements}
     if {"chunk", "vertex"} <= names and any(p == "packed_position" for e in elements for p, _ in e.props):
         tables = _tables(raw, fmt, elements, offset, {"chunk", "vertex", "sh"} & names, path)
@@ -229,11 +236,12 @@ def read_ply(path: Path) -> Splats:
     def cols(keys: list[str]) -> np.ndarray:
         return np.stack([data[n].astype(np.float32) for n in keys], axis=1)
 
+    comments, notes = _comments(raw)
     return Splats(means=cols(["x", "y", "z"]), quats=cols([f"rot_{i}" for i in range(4)]),
                   log_scales=cols([f"scale_{i}" for i in range(3)]), opacity_logits=_checked(data, path), sh=sh,
-                  normals=cols(["nx", "ny", "nz"]) if "nx" in names else np.zeros((count, 3), np.float32),
+                  normals=cols(["nx", "ny", "nz"]) if "nx" in names else None,
                   extras={n: data[n].astype(data[n].dtype.newbyteorder("=")) for n in names
-                          if n not in _known(rest)}, comments=_comments(raw))
+                          if n not in _known(rest)}, comments=comments, notes=notes)
 
 
 _PLY_TYPE = {"f4": "float", "f8": "double", "i4": "int", "u4": "uint", "i2": "short", "u2": "ushort",
@@ -241,10 +249,12 @@ _PLY_TYPE = {"f4": "float", "f8": "double", "i4": "int", "u4": "uint", "i2": "sh
 
 
 def write_ply(splats: Splats, path: Path) -> None:
-    """Write splats in the INRIA layout (float32), extras after, atomically."""
+    """Write splats in the INRIA layout (float32; normals only when the splats have them), extras after, the
+    header's notes and then its key=value comments after the format line (where plyfile puts them), atomically."""
     n, k = len(splats.means), splats.sh.shape[1]
-    columns = {"x": splats.means[:, 0], "y": splats.means[:, 1], "z": splats.means[:, 2],
-               "nx": splats.normals[:, 0], "ny": splats.normals[:, 1], "nz": splats.normals[:, 2]}
+    columns = {"x": splats.means[:, 0], "y": splats.means[:, 1], "z": splats.means[:, 2]}
+    if splats.normals is not None:
+        columns.update({"nx": splats.normals[:, 0], "ny": splats.normals[:, 1], "nz": splats.normals[:, 2]})
     columns.update({f"f_dc_{c}": splats.sh[:, 0, c] for c in range(3)})
     columns.update({f"f_rest_{c * (k - 1) + j}": splats.sh[:, 1 + j, c] for c in range(3) for j in range(k - 1)})
     columns["opacity"] = splats.opacity_logits
@@ -258,7 +268,7 @@ def write_ply(splats: Splats, path: Path) -> None:
     data = np.empty(n, dtype)
     for name in dtype.names:
         data[name] = columns[name]
-    header = ["ply", "format binary_little_endian 1.0"]
+    header = ["ply", "format binary_little_endian 1.0", *splats.notes]
     header += [f"comment {key}={value}" for key, value in sorted(splats.comments.items())]
     header += [f"element vertex {n}"]
     header += [f"property {_PLY_TYPE[t[1:]]} {name}" for name, t in types.items()]
