@@ -85,7 +85,8 @@ GRASPS = _schema("grasps", "One row per sequence: the hand at the grasp frame, i
     _f("dataset", pa.string(), "GraspXL sequence folder"),
     _f("attempt", pa.int32(), "k of mano_<k>.npy"),
     _f("num_frames", pa.int32(), "frames in the sequence"),
-    _f("grasp_frame", pa.int32(), "first frame whose object height exceeds its start height by lift_threshold_m"),
+    _f("grasp_frame", pa.int32(), "first frame, once the fingers have closed, whose object height exceeds its "
+       "height at the closing frame by lift_threshold_m (the table's grasp_rule)"),
     _f("lift_height", pa.float32(), "object rise above its start height at the grasp frame", "m"),
     *_HAND,
     _f("wrist", vec(3), "wrist joint position in the object frame (hand_trans + J0)", "m"),

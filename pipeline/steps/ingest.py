@@ -21,7 +21,9 @@ from pipeline.ingest import grasps, graspxl, ycb
 from pipeline.ingest.inputs import DEFAULT_LIMITS, InputLimits, file_problem, range_problem
 
 log = logging.getLogger("grasplat.ingest")
-GRASP_RULE = "first frame at which the object's height exceeds its height at frame 0 by lift_threshold_m"
+GRASP_RULE = ("first frame, from the one the fingers have closed in (their summed joint angles have covered "
+              "90% of their rise from frame 0 to their peak), at which the object's height exceeds its height at "
+              "that closing frame by lift_threshold_m")
 
 
 @dataclass(frozen=True)
@@ -205,9 +207,10 @@ def read_sequences(root: Path, objects: dict[str, tuple[str, float]], convention
             rejects.add("sequence", item, shown, str(exc))
             continue
         seq_id = out.add_frames(e, seq)
-        frame = grasps.grasp_frame(seq.object_trans, lift_threshold)
+        frame = grasps.grasp_frame(seq.object_trans, seq.hand_pose + hand.hands_mean, lift_threshold)
         if frame is None:
-            rejects.add("grasp", seq_id, shown, f"object never rises {lift_threshold * 1000:.1f} mm above its start")
+            rejects.add("grasp", seq_id, shown, f"object never rises {lift_threshold * 1000:.1f} mm above its height "
+                        "once the fingers have closed")
             continue
         split, radius = objects[e.object_id]
         out.grasp_rows.append(_grasp_row(seq_id, e, seq, frame, split, rest_wrist, radius))

@@ -12,8 +12,10 @@ from pipeline.objects.surfaces import UVMesh
 
 
 def sequence_dict(object_id: str, frames: int = 30, lift_at: int | None = 20, seed: int = 0) -> dict:
-    """A GraspXL-format sequence: the object rests, then rises 1 mm per frame from lift_at."""
+    """A GraspXL-format sequence: the fingers close over the first 10 frames, the object rests, then rises 1 mm per
+    frame from lift_at."""
     rng = np.random.default_rng(seed)
+    closing = np.clip(np.arange(frames) / 10, 0, 1)[:, None]
     z = np.full(frames, 0.55, np.float32)
     if lift_at is not None:
         z[lift_at:] += 0.001 * np.arange(1, frames - lift_at + 1)
@@ -21,7 +23,7 @@ def sequence_dict(object_id: str, frames: int = 30, lift_at: int | None = 20, se
     return {
         "right_hand": {"trans": (obj_trans + [0.0, -0.1, 0.05]).astype(np.float32),
                        "rot": rng.normal(0, 0.5, (frames, 3)).astype(np.float32),
-                       "pose": rng.normal(0, 0.2, (frames, 45)).astype(np.float32)},
+                       "pose": (closing * rng.normal(0, 0.2, 45)).astype(np.float32)},
         object_id: {"trans": obj_trans, "rot": rng.normal(0, 0.1, (frames, 3)).astype(np.float32),
                     "angle": np.zeros((frames, 1), np.float32)},
     }

@@ -7,6 +7,7 @@ import torch
 from pipeline.core import tables
 from pipeline.core.ids import split_for
 from pipeline.hand import HandLayer
+from pipeline.ingest.grasps import closed_frame, finger_flexion
 from pipeline.steps.ingest import ingest
 from tests.pipeline.ingest.corpus import save_sequence, sequence_dict, write_ycb
 
@@ -34,12 +35,18 @@ def test_every_graspxl_example_sequence_ingests(fixture_result):
     assert set(objects.split) <= {"train", "test"}
 
 
-def test_grasp_frame_is_the_first_5mm_rise(fixture_result):
-    seq = fixture_result.sequences.to_pandas()
+def test_every_fixture_grasp_frame_comes_after_the_fingers_have_closed(fixture_result, open_hand):
+    seq, lifted = fixture_result.sequences.to_pandas(), []
     for g in fixture_result.grasps.to_pylist():
-        z = np.stack(seq[seq.sequence_id == g["sequence_id"]].object_trans.to_numpy())[:, 2]
-        rise = z - z[0]
-        assert rise[g["grasp_frame"]] >= 0.005 and (rise[:g["grasp_frame"]] < 0.005).all()
+        rows = seq[seq.sequence_id == g["sequence_id"]].sort_values("frame")
+        z = np.stack(rows.object_trans.to_numpy())[:, 2]
+        pose = np.stack(rows.hand_pose.to_numpy()) + open_hand.hands_mean  # stored minus hands_mean
+        flex, frame, closed = finger_flexion(pose), g["grasp_frame"], closed_frame(pose)
+        assert frame >= closed and flex[frame] >= flex[0] + 0.75 * (flex.max() - flex[0]), g["sequence_id"]
+        assert z[frame] >= z[closed] + 0.005 and (z[closed:frame] < z[closed] + 0.005).all(), g["sequence_id"]
+        lifted.append(np.linalg.norm(pose[frame] - pose[-15]))  # against the hand 15 frames before the end, lifted
+    # a rise from frame 0 chose frames whose pose was a median 0.91 rad from the lifted hand's; these 0.27
+    assert len(lifted) == 28 and np.median(lifted) < 0.4
 
 
 def test_object_frame_grasp_reproduces_the_world_hand(fixture_result, open_hand):
