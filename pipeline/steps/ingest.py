@@ -114,6 +114,9 @@ def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects,
             loaded.append((object_id, path, load_checked_mesh(path, object_id, root, limits)))
         except meshes.MeshError as exc:
             rejects.add("object", object_id, display_path(path, base), str(exc))
+    if not loaded:
+        log.warning("YCB root %s: no mesh could be loaded (%d rejected)", root, len(entries) + len(problems))
+        return []
     sizes = [float(np.ptp(i.vertices, axis=0).max()) for _, _, i in loaded]
     collection = meshes.detect_scale(sizes, units)
     scales = [meshes.detect_scale([size], units) for size in sizes]

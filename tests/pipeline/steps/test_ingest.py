@@ -116,6 +116,14 @@ def test_ycb_units_are_guessed_per_file_with_a_warning_when_they_disagree(tmp_pa
     assert "1 of 3 are not in 0.001 m units (005_tomato_soup_can)" in caplog.text
 
 
+def test_a_ycb_root_whose_meshes_all_fail_says_so_instead_of_naming_units(tmp_path, open_hand, caplog):
+    (tmp_path / "ycb" / "001_broken" / "google_16k").mkdir(parents=True)
+    (tmp_path / "ycb" / "001_broken" / "google_16k" / "textured.obj").write_text("not a mesh")
+    r = _run(None, open_hand, tmp_path, ycb_root=tmp_path / "ycb")
+    assert r.objects.num_rows == 0 and r.rejects.column("item").to_pylist() == ["001_broken"]
+    assert "no mesh could be loaded (1 rejected)" in caplog.text and "YCB units" not in caplog.text
+
+
 def test_single_ycb_object_folder(tmp_path, open_hand):
     made = write_ycb(tmp_path / "ycb", units_scale=1.0)
     r = _run(None, open_hand, tmp_path, ycb_root=made["003_cracker_box"].parents[1])
