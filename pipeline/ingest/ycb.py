@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
+from xml.etree import ElementTree
 
 from pipeline.core.ids import is_safe_id
 from pipeline.core.meshes import MESH_SUFFIXES
+
+MAX_URDF_BYTES = 2**20  # a URDF beside a mesh holds a few kB
 
 # Preferred mesh inside one object's folder, best first.
 CANDIDATES = (
@@ -42,3 +45,30 @@ def find_ycb(root: Path) -> tuple[list[tuple[str, Path]], list[tuple[str, Path, 
         else:
             entries.append((folder.name, mesh))
     return entries, problems
+
+
+def urdf_scale(mesh: Path) -> float | None:
+    """The uniform scale a URDF beside the mesh (in its folder or the object's) gives it, as pybullet's and Isaac
+    Gym's YCB models do (`<mesh filename="textured.obj" scale="0.01 0.01 0.01"/>`); None without a usable one
+    (URDFs that are not regular files under 1 MB, do not parse or name other meshes are passed over)."""
+    for folder in (mesh.parent, mesh.parent.parent):
+        for urdf in sorted(folder.glob("*.urdf")):
+            if not urdf.is_file() or urdf.stat().st_size > MAX_URDF_BYTES:
+                continue
+            try:
+                elements = list(ElementTree.parse(urdf).iter("mesh"))
+            except (ElementTree.ParseError, OSError):
+                continue
+            for element in elements:
+                if Path(element.get("filename", "")).name == mesh.name and (scale := _uniform(element.get("scale"))):
+                    return scale
+    return None
+
+
+def _uniform(text: str | None) -> float | None:
+    """The one positive value of a URDF scale attribute ("s s s" or "s"), else None."""
+    try:
+        values = {float(v) for v in (text or "").split()}
+    except ValueError:
+        return None
+    return next(iter(values)) if len(values) == 1 and 0 < next(iter(values)) < float("inf") else None

@@ -119,12 +119,14 @@ def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects,
         return []
     sizes = [float(np.ptp(i.vertices, axis=0).max()) for _, _, i in loaded]
     collection = meshes.detect_scale(sizes, units)
-    scales = [meshes.detect_scale([size], units) for size in sizes]
+    given = [ycb.urdf_scale(path) if units == "auto" else None for _, path, _ in loaded]
+    scales = [u if u is not None else meshes.detect_scale([size], units) for u, size in zip(given, sizes, strict=True)]
     odd = [object_id for (object_id, _, _), scale in zip(loaded, scales, strict=True) if scale != collection]
-    log.info("YCB units: %g m per file unit (%s)", collection, "given" if units != "auto" else "detected per file")
+    log.info("YCB units: %g m per file unit (%s)", collection, "given" if units != "auto" else
+             f"detected per file, {sum(u is not None for u in given)} from a URDF scale")
     if odd:
         log.warning("YCB units differ between files: %d of %d are not in %g m units (%s); each is scaled by its "
-                    "own size", len(odd), len(loaded), collection, ", ".join(odd[:5]))
+                    "URDF or its own size", len(odd), len(loaded), collection, ", ".join(odd[:5]))
     rows = []
     for (object_id, path, info), scale in zip(loaded, scales, strict=True):
         if problem := _extent_problem(info, scale, limits):

@@ -1,4 +1,5 @@
 import hashlib
+import os
 
 import numpy as np
 import pytest
@@ -122,6 +123,22 @@ def test_a_ycb_root_whose_meshes_all_fail_says_so_instead_of_naming_units(tmp_pa
     r = _run(None, open_hand, tmp_path, ycb_root=tmp_path / "ycb")
     assert r.objects.num_rows == 0 and r.rejects.column("item").to_pylist() == ["001_broken"]
     assert "no mesh could be loaded (1 rejected)" in caplog.text and "YCB units" not in caplog.text
+
+
+URDF = '<robot name="x"><link name="base"><visual><geometry><mesh filename="{mesh}" scale="{scale}"/></geometry>' \
+       '</visual></link></robot>'
+
+
+def test_a_urdf_scale_beside_a_ycb_mesh_sets_its_units(tmp_path, open_hand):
+    made = write_ycb(tmp_path / "ycb", units_scale=1000.0)  # millimetre files, which the size alone reads as mm
+    (made["003_cracker_box"].parent.parent / "model.urdf").write_text(URDF.format(mesh="textured.obj",
+                                                                                  scale="0.0001 0.0001 0.0001"))
+    (made["flat_mug"].parent / "flat_mug.urdf").write_text(URDF.format(mesh="textured.obj", scale="abc"))
+    os.mkfifo(made["005_tomato_soup_can"].parent / "fifo.urdf")  # passed over, never opened
+    r = _run(None, open_hand, tmp_path, ycb_root=tmp_path / "ycb")
+    scale = r.objects.to_pandas().set_index("object_id").scale_to_m
+    # the URDF's scale wins over the size's guess; an unreadable scale leaves the guess
+    np.testing.assert_allclose(scale.loc[["003_cracker_box", "005_tomato_soup_can", "flat_mug"]], [1e-4, 1e-3, 1e-3])
 
 
 def test_single_ycb_object_folder(tmp_path, open_hand):
