@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from xml.etree import ElementTree
 
@@ -48,9 +49,10 @@ def find_ycb(root: Path) -> tuple[list[tuple[str, Path]], list[tuple[str, Path, 
 
 
 def urdf_scale(mesh: Path) -> float | None:
-    """The uniform scale a URDF beside the mesh (in its folder or the object's) gives it, as pybullet's and Isaac
-    Gym's YCB models do (`<mesh filename="textured.obj" scale="0.01 0.01 0.01"/>`); None without a usable one
-    (URDFs that are not regular files under 1 MB, do not parse or name other meshes are passed over)."""
+    """The uniform scale a URDF beside the mesh (in its folder or the one above) gives it, as pybullet's and Isaac
+    Gym's YCB models do (`<mesh filename="textured.obj" scale="0.01 0.01 0.01"/>`, the file name relative to the
+    URDF); None without a usable one (URDFs that are not regular files under 1 MB, do not parse or name other
+    meshes are passed over)."""
     for folder in (mesh.parent, mesh.parent.parent):
         for urdf in sorted(folder.glob("*.urdf")):
             if not urdf.is_file() or urdf.stat().st_size > MAX_URDF_BYTES:
@@ -60,7 +62,8 @@ def urdf_scale(mesh: Path) -> float | None:
             except (ElementTree.ParseError, OSError):
                 continue
             for element in elements:
-                if Path(element.get("filename", "")).name == mesh.name and (scale := _uniform(element.get("scale"))):
+                named = os.path.normpath(urdf.parent / element.get("filename", ""))
+                if named == os.path.normpath(mesh) and (scale := _uniform(element.get("scale"))):
                     return scale
     return None
 

@@ -22,8 +22,8 @@ from pipeline.ingest.inputs import DEFAULT_LIMITS, InputLimits, file_problem, ra
 
 log = logging.getLogger("grasplat.ingest")
 GRASP_RULE = ("first frame, from the one the fingers have closed in (their summed joint angles have covered "
-              "90% of their rise from frame 0 to their peak), at which the object's height exceeds its height at "
-              "that closing frame by lift_threshold_m")
+              f"{grasps.CLOSED_SHARE:.0%} of their rise from frame 0 to their peak), at which the object's height "
+              "exceeds its height at that closing frame by lift_threshold_m")
 
 
 @dataclass(frozen=True)

@@ -131,9 +131,12 @@ URDF = '<robot name="x"><link name="base"><visual><geometry><mesh filename="{mes
 
 def test_a_urdf_scale_beside_a_ycb_mesh_sets_its_units(tmp_path, open_hand):
     made = write_ycb(tmp_path / "ycb", units_scale=1000.0)  # millimetre files, which the size alone reads as mm
-    (made["003_cracker_box"].parent.parent / "model.urdf").write_text(URDF.format(mesh="textured.obj",
+    (made["003_cracker_box"].parent.parent / "model.urdf").write_text(URDF.format(mesh="google_16k/textured.obj",
                                                                                   scale="0.0001 0.0001 0.0001"))
     (made["flat_mug"].parent / "flat_mug.urdf").write_text(URDF.format(mesh="textured.obj", scale="abc"))
+    # a URDF above flat_mug's folder naming another object's textured.obj does not scale flat_mug's
+    (tmp_path / "ycb" / "box.urdf").write_text(URDF.format(mesh="003_cracker_box/google_16k/textured.obj",
+                                                           scale="0.5"))
     os.mkfifo(made["005_tomato_soup_can"].parent / "fifo.urdf")  # passed over, never opened
     r = _run(None, open_hand, tmp_path, ycb_root=tmp_path / "ycb")
     scale = r.objects.to_pandas().set_index("object_id").scale_to_m
