@@ -68,6 +68,49 @@ class HandAsset:
         """The 16 rest-pose joints [16, 3] at zero shape."""
         return self.J_regressor @ self.v_template
 
+    def sealed_faces(self) -> np.ndarray:  # -> [F + C, 3]
+        """The faces and the wrist cap: a closed surface, so that no view sees into the hand through the wrist."""
+        return np.concatenate([self.faces, wrist_cap(self.faces, self.v_template)])
+
+
+def boundary_loops(faces: np.ndarray) -> list[list[int]]:  # [F, 3]
+    """The vertex loops of the edges that only one face uses, each in its faces' edge direction."""
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).tolist()
+    present = set(map(tuple, edges))
+    following: dict[int, int] = {}
+    for a, b in edges:
+        if (b, a) not in present:
+            if a in following:
+                raise HandAssetError(f"vertex {a} starts two boundary edges: the mesh's boundary is not simple loops")
+            following[a] = b
+    loops = []
+    while following:
+        loop = [next(iter(following))]
+        while (b := following.pop(loop[-1])) != loop[0]:
+            if b not in following:
+                raise HandAssetError(f"the boundary edges through vertex {b} do not close into a loop")
+            loop.append(b)
+        loops.append(loop)
+    return loops
+
+
+def _fan(loop: list[int], apex: int) -> np.ndarray:  # -> [n - 2, 3]
+    """Triangles fanned from loop[apex], wound against the loop's direction (as the faces beside it)."""
+    ring = loop[apex:] + loop[:apex]
+    return np.array([(ring[0], ring[i + 1], ring[i]) for i in range(1, len(ring) - 1)], np.int64)
+
+
+def wrist_cap(faces: np.ndarray, vertices: np.ndarray) -> np.ndarray:  # [F, 3], [V, 3] -> [C, 3]
+    """Triangles closing every boundary loop (MANO's wrist opening): for each, the fan from the loop vertex whose
+    smallest triangle is largest, so that no cap triangle is degenerate."""
+    caps = []
+    for loop in boundary_loops(faces):
+        fans = [_fan(loop, apex) for apex in range(len(loop))]
+        v = vertices[np.stack(fans)]  # [apexes, n - 2, 3, 3]
+        areas = np.linalg.norm(np.cross(v[..., 1, :] - v[..., 0, :], v[..., 2, :] - v[..., 0, :]), axis=-1)
+        caps.append(fans[int(areas.min(axis=1).argmax())])
+    return np.concatenate(caps) if caps else np.zeros((0, 3), np.int64)
+
 
 def save_npz(asset: HandAsset, path: Path) -> None:
     """Write the asset as a pickle-free .npz, atomically."""

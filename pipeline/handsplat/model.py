@@ -23,8 +23,9 @@ def rest_vertices(asset: HandAsset) -> Tensor:  # -> [1, 778, 3]
         return layer(torch.zeros(1, 3), torch.zeros(1, 45)).vertices
 
 
-def faces_of(asset: HandAsset) -> Tensor:  # -> [F, 3] long
-    return torch.as_tensor(np.asarray(asset.faces), dtype=torch.long)
+def faces_of(asset: HandAsset) -> Tensor:  # -> [F + C, 3] long
+    """The faces Gaussians bind to: the asset's, with the wrist cap."""
+    return torch.as_tensor(asset.sealed_faces(), dtype=torch.long)
 
 
 def bind_to_faces(asset: HandAsset, per_face: int, sh_degree: int, seed: int = 0) -> Gaussians:
@@ -71,8 +72,9 @@ def from_splats(splats: Splats, asset: HandAsset, source: str = "PLY") -> Gaussi
     if bound_to != asset.checksum():
         raise PlyError(f"{source}: bound to hand asset {bound_to}, not to {asset.name} ({asset.checksum()})")
     face_index = torch.as_tensor(splats.extras["face_index"].astype(np.int64))
-    if face_index.min() < 0 or face_index.max() >= len(asset.faces):
-        raise PlyError(f"{source}: face index outside the asset's {len(asset.faces)} faces")
+    faces = len(asset.sealed_faces())
+    if face_index.min() < 0 or face_index.max() >= faces:
+        raise PlyError(f"{source}: face index outside the asset's {faces} faces (wrist cap included)")
     local = torch.as_tensor(np.stack([splats.extras[n] for n in LOCAL], 1).astype(np.float32))
     sh = torch.as_tensor(splats.sh)
     return Gaussians(face_index=face_index, means=local[:, :3], quats=local[:, 3:7], log_scales=local[:, 7:],

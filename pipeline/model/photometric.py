@@ -34,7 +34,7 @@ def photometric(pred: Prediction, e: Examples, index: Tensor, views: GraspViews,
     viewmats = torch.stack([views.viewmats[g][k:k + 1] for g, k in zip(gids, picks, strict=True)])
     Ks = torch.stack([views.Ks[g][k:k + 1] for g, k in zip(gids, picks, strict=True)])
     targets = torch.stack([views.images[g][k] for g, k in zip(gids, picks, strict=True)])
-    out = render_scene(hand, layer, layer.faces, rot, pred.joint_rots, e.betas[index], transl,
+    out = render_scene(hand, layer, layer.sealed_faces, rot, pred.joint_rots, e.betas[index], transl,
                        [objects[e.object_ids[i]] for i in index], None, viewmats, Ks, size, size,
                        torch.ones(3, device=targets.device), backend)
     return image_loss(out.rgb[:, 0], targets)
@@ -51,7 +51,7 @@ def view_losses(rot: Tensor, joint_rots: Tensor, betas: Tensor, transl: Tensor, 
         rgb = render(obj.means, obj.quats, obj.log_scales, obj.opacity_logits, obj.sh, viewmats, Ks, size, size,
                      white, backend).rgb
     else:
-        rgb = render_scene(hand, layer, layer.faces, rot[None], joint_rots[None], betas[None], transl[None], [obj],
+        rgb = render_scene(hand, layer, layer.sealed_faces, rot[None], joint_rots[None], betas[None], transl[None], [obj],
                            None, viewmats[None], Ks[None], size, size, white, backend).rgb[0]
     return photometric_loss_per_image(rgb.clamp(0, 1), targets)
 

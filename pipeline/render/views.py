@@ -35,13 +35,13 @@ class RenderSettings:
 
 
 def hand_mesh(layer: HandLayer, asset: HandAsset, grasp: dict) -> trimesh.Trimesh:
-    """The hand of a grasps-table row, posed in the object's frame."""
+    """The hand of a grasps-table row, posed in the object's frame, its wrist capped."""
     def t(key):
         return torch.as_tensor(np.asarray(grasp[key], np.float32))[None]
 
     with torch.no_grad():
         verts = layer(t("hand_rot"), t("hand_pose"), t("betas"), t("hand_trans")).vertices[0].numpy()
-    return trimesh.Trimesh(verts, asset.faces, vertex_colors=skin_colors(asset), process=False)
+    return trimesh.Trimesh(verts, asset.sealed_faces(), vertex_colors=skin_colors(asset), process=False)
 
 
 def input_camera_in_object_frame(grasp: dict, start_rot: np.ndarray, start_trans: np.ndarray) -> np.ndarray:

@@ -13,7 +13,7 @@ D = torch.float64
 def _scene(open_hand, faces_near_index: bool):
     hand = bind_to_faces(open_hand, per_face=1, sh_degree=0).double()
     if faces_near_index:  # a few faces of the index finger keep the float64 brute force small
-        weights = torch.as_tensor(open_hand.weights, dtype=D)[torch.as_tensor(open_hand.faces, dtype=torch.long)]
+        weights = torch.as_tensor(open_hand.weights, dtype=D)[faces_of(open_hand)]
         keep = (weights[..., 1:4].sum(-1).min(-1).values > 0.5)[hand.face_index].nonzero()[:, 0][::3]
         hand = Gaussians(face_index=hand.face_index[keep], **{n: p.data[keep] for n, p in hand.named_parameters()})
     hand.log_scales.data += 0.7  # larger splats: smooth images at a coarse resolution
