@@ -51,8 +51,8 @@ def view_losses(rot: Tensor, joint_rots: Tensor, betas: Tensor, transl: Tensor, 
         rgb = render(obj.means, obj.quats, obj.log_scales, obj.opacity_logits, obj.sh, viewmats, Ks, size, size,
                      white, backend).rgb
     else:
-        rgb = render_scene(hand, layer, layer.sealed_faces, rot[None], joint_rots[None], betas[None], transl[None], [obj],
-                           None, viewmats[None], Ks[None], size, size, white, backend).rgb[0]
+        rgb = render_scene(hand, layer, layer.sealed_faces, rot[None], joint_rots[None], betas[None], transl[None],
+                           [obj], None, viewmats[None], Ks[None], size, size, white, backend).rgb[0]
     return photometric_loss_per_image(rgb.clamp(0, 1), targets)
 
 

@@ -29,8 +29,8 @@ def _scene(open_hand):
     viewmats = torch.linalg.inv(torch.as_tensor(c2w, dtype=torch.float32))
     Ks = torch.tensor([[60.0, 0, 24], [0, 60, 24], [0, 0, 1]]).repeat(4, 1, 1)
     with torch.no_grad():
-        targets = render_scene(hand, layer, layer.sealed_faces, e.wrist_rot, layer.full_pose(e.hand_pose), e.betas, e.transl,
-                               [obj], None, viewmats[None], Ks[None], 48, 48, torch.ones(3), "cpu").rgb[0]
+        targets = render_scene(hand, layer, layer.sealed_faces, e.wrist_rot, layer.full_pose(e.hand_pose), e.betas,
+                               e.transl, [obj], None, viewmats[None], Ks[None], 48, 48, torch.ones(3), "cpu").rgb[0]
     return e, GraspViews({"g": targets.clamp(0, 1)}, {"g": viewmats}, {"g": Ks}), hand, {"box": obj}, layer
 
 
