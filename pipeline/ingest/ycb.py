@@ -1,4 +1,5 @@
-"""YCB layouts: <NNN_name>/google_16k/textured.obj and its siblings, or flat folders of meshes."""
+"""YCB layouts: <NNN_name>/google_16k/textured.obj and its siblings, flat folders of meshes, and simulator
+folders (pybullet's visual mesh beside a collision mesh and a URDF)."""
 
 from __future__ import annotations
 
@@ -19,30 +20,61 @@ CANDIDATES = (
 )
 
 
-def _pick_mesh(folder: Path) -> Path | None:
+# Words in a mesh file's name that mark a simulator's collision mesh (pybullet's collision_vhacd.obj, CoACD parts,
+# convex hulls) or the visual mesh (pybullet's textured_simple_reoriented.obj, visual.obj).
+COLLISION_WORDS = ("collision", "vhacd", "coacd", "convex", "hull")
+VISUAL_WORDS = ("textured", "visual")
+MAX_TEXTURE_PROBE = 2**16  # bytes of an OBJ read for its mtllib line, and the most of an MTL read for map_Kd
+
+
+def _has_texture(obj: Path) -> bool:
+    """Whether the OBJ's first mtllib (in its first 64 kB) names a small regular MTL beside it with a map_Kd."""
+    if obj.suffix.lower() != ".obj":
+        return False
+    with obj.open("rb") as f:
+        head = f.read(MAX_TEXTURE_PROBE).decode("utf-8", "replace")
+    names = [line.split(None, 1)[1].strip() for line in head.splitlines() if line.startswith("mtllib ")]
+    mtl = obj.parent / names[0] if names else None
+    if mtl is None or not mtl.is_file() or mtl.parent.resolve() != obj.parent.resolve() \
+            or mtl.stat().st_size > MAX_TEXTURE_PROBE:
+        return False
+    return "map_Kd" in mtl.read_text("utf-8", "replace")
+
+
+def _pick_mesh(folder: Path) -> tuple[Path | None, str]:
+    """The object's mesh in folder, or None and why: a named candidate, else its one mesh file that is not a
+    collision mesh, else the one of those named textured/visual, else the one with a textured material."""
     for name in CANDIDATES:
         if (folder / name).is_file():
-            return folder / name
-    meshes = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in MESH_SUFFIXES)
-    return meshes[0] if len(meshes) == 1 else None
+            return folder / name, ""
+    meshes = sorted(p for p in folder.iterdir() if p.is_file() and p.suffix.lower() in MESH_SUFFIXES
+                    and not any(w in p.stem.lower() for w in COLLISION_WORDS))
+    for prefer in (lambda p: any(w in p.stem.lower() for w in VISUAL_WORDS), _has_texture):
+        if len(meshes) > 1:
+            meshes = [p for p in meshes if prefer(p)] or meshes
+    if len(meshes) == 1:
+        return meshes[0], ""
+    if not meshes:
+        return None, "no textured.obj or mesh file found (collision meshes are not used)"
+    return None, f"{len(meshes)} mesh files and none preferred: {', '.join(p.name for p in meshes[:4])}"
 
 
 def find_ycb(root: Path) -> tuple[list[tuple[str, Path]], list[tuple[str, Path, str]]]:
-    """(object_id, mesh path) for each YCB object under root, and (item, path, reason) for unusable folders."""
+    """(object_id, mesh path) for each YCB object under root (root itself when it is one object's folder), and
+    (item, path, reason) for unusable folders."""
     root = Path(root)
     if not root.is_dir():
         return [], [(root.name, root, "YCB root is not a folder")]
-    is_one_object = any((root / name).is_file() for name in CANDIDATES) or not any(p.is_dir() for p in root.iterdir())
-    own = _pick_mesh(root) if is_one_object else None
-    if own is not None:
-        return [(root.name, own)], []
+    if any((root / name).is_file() for name in CANDIDATES) or not any(p.is_dir() for p in root.iterdir()):
+        own, reason = _pick_mesh(root)
+        return ([(root.name, own)], []) if own is not None else ([], [(root.name, root, reason)])
     entries, problems = [], []
     for folder in sorted(p for p in root.iterdir() if p.is_dir()):
-        mesh = _pick_mesh(folder)
+        mesh, reason = _pick_mesh(folder)
         if not is_safe_id(folder.name):
             problems.append((folder.name, folder, "object id is not a safe name"))
         elif mesh is None:
-            problems.append((folder.name, folder, "no textured.obj or single mesh file found"))
+            problems.append((folder.name, folder, reason))
         else:
             entries.append((folder.name, mesh))
     return entries, problems

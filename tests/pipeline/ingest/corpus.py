@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.core import atomic
 from pipeline.objects.catalog import generate_object
-from pipeline.objects.export import write_textured_obj
+from pipeline.objects.export import mtl_text, obj_text, write_textured_obj
 from pipeline.objects.surfaces import UVMesh
 
 
@@ -64,3 +65,39 @@ def write_ycb(root: Path, units_scale: float = 100.0) -> dict[str, Path]:
         shifted = UVMesh((mesh.vertices + [0.02, -0.03, 0.05]) * units_scale, mesh.faces, mesh.uv)
         made[name] = write_textured_obj(folder, "textured", shifted, image)
     return made
+
+
+def true_extents(template: str) -> np.ndarray:
+    """The extents (m) of the generated object that write_ycb and the layout builders below write."""
+    return np.ptp(generate_object(template, 0, 16)[0].vertices, axis=0)
+
+
+PYBULLET_URDF = ('<robot name="{name}"><link name="base"><visual><geometry>'
+                 '<mesh filename="{mesh}" scale="{s} {s} {s}"/></geometry></visual><collision><geometry>'
+                 '<mesh filename="collision_vhacd.obj" scale="{s} {s} {s}"/></geometry></collision></link></robot>')
+
+
+def write_pybullet_ycb(folder: Path, template: str, units_scale: float, urdf_scale: float) -> Path:
+    """pybullet-object-models' layout: textured_simple_reoriented.obj (+ .mtl, texture_map.png) beside
+    collision_vhacd.obj (an untextured hull) and model.urdf naming both with urdf_scale."""
+    mesh, image = generate_object(template, 0, 16)
+    scaled = UVMesh(mesh.vertices * units_scale, mesh.faces, mesh.uv)
+    name = "textured_simple_reoriented"
+    atomic.write_png(folder / "texture_map.png", image)
+    atomic.write_text(folder / f"{name}.mtl", mtl_text("texture_map.png"))
+    atomic.write_text(folder / f"{name}.obj", obj_text(scaled, name))
+    hull = UVMesh(scaled.vertices[:4] * 1.3, np.array([[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]]), None)
+    atomic.write_text(folder / "collision_vhacd.obj", obj_text(hull, "collision_vhacd", textured=False))
+    atomic.write_text(folder / "model.urdf", PYBULLET_URDF.format(name=folder.name, mesh=f"{name}.obj", s=urdf_scale))
+    return folder / f"{name}.obj"
+
+
+def write_flat_mi_ycb(folder: Path, template: str, units_scale: float) -> Path:
+    """The flat layout of YCB_sim-style sets: textured.obj + textured.mtl naming MI_<name>_D.png, no subfolder."""
+    mesh, image = generate_object(template, 0, 16)
+    texture = f"MI_{folder.name}_D.png"
+    atomic.write_png(folder / texture, image)
+    atomic.write_text(folder / "textured.mtl", mtl_text(texture))
+    atomic.write_text(folder / "textured.obj", obj_text(UVMesh(mesh.vertices * units_scale, mesh.faces, mesh.uv),
+                                                        "textured"))
+    return folder / "textured.obj"

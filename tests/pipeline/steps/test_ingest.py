@@ -10,7 +10,14 @@ from pipeline.core.ids import split_for
 from pipeline.hand import HandLayer
 from pipeline.ingest.grasps import closed_frame, finger_flexion
 from pipeline.steps.ingest import ingest
-from tests.pipeline.ingest.corpus import save_sequence, sequence_dict, write_ycb
+from tests.pipeline.ingest.corpus import (
+    save_sequence,
+    sequence_dict,
+    true_extents,
+    write_flat_mi_ycb,
+    write_pybullet_ycb,
+    write_ycb,
+)
 
 
 def _run(root, hand, base, **kw):
@@ -142,6 +149,24 @@ def test_a_urdf_scale_beside_a_ycb_mesh_sets_its_units(tmp_path, open_hand):
     scale = r.objects.to_pandas().set_index("object_id").scale_to_m
     # the URDF's scale wins over the size's guess; an unreadable scale leaves the guess
     np.testing.assert_allclose(scale.loc[["003_cracker_box", "005_tomato_soup_can", "flat_mug"]], [1e-4, 1e-3, 1e-3])
+
+
+def test_three_ycb_layouts_in_mixed_units_ingest_at_their_true_size(tmp_path, open_hand, caplog):
+    root = tmp_path / "ycb"
+    write_ycb(root, units_scale=1.0)  # google_16k and flat textured.obj, metres
+    write_flat_mi_ycb(root / "006_mustard_bottle", "bottle_002", 100.0)  # centimetres, MI_*_D.png texture
+    write_pybullet_ycb(root / "YcbPottedMeatCan", "cylinder_001", 10.0, 0.1)  # decimetres, named by the URDF
+    r = _run(None, open_hand, tmp_path, ycb_root=root)
+    objects = r.objects.to_pandas().set_index("object_id")
+    assert r.rejects.num_rows == 0 and objects.textured.all()
+    truth = {"003_cracker_box": "box_000", "005_tomato_soup_can": "cylinder_001", "flat_mug": "mug_003",
+             "006_mustard_bottle": "bottle_002", "YcbPottedMeatCan": "cylinder_001"}
+    for object_id, template in truth.items():
+        np.testing.assert_allclose(objects.loc[object_id].extents, true_extents(template), rtol=0.1)
+    np.testing.assert_allclose(objects.scale_to_m.loc[["006_mustard_bottle", "YcbPottedMeatCan"]], [0.01, 0.1])
+    assert objects.loc["006_mustard_bottle"].texture_path.endswith("MI_006_mustard_bottle_D.png")
+    assert objects.loc["YcbPottedMeatCan"].mesh_path.endswith("textured_simple_reoriented.obj")
+    assert "2 of 5 are not in 1 m units (006_mustard_bottle, YcbPottedMeatCan)" in caplog.text
 
 
 def test_single_ycb_object_folder(tmp_path, open_hand):
