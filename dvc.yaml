@@ -55,6 +55,8 @@ stages:
       - pipeline/core
       - pipeline/steps/__init__.py
       - pipeline/steps/ingest.py
+      - pipeline/grasp/__init__.py
+      - pipeline/grasp/surface.py
       - pipeline/hand
       - pipeline/ingest
       - ${synthesize.out_dir}

@@ -29,7 +29,8 @@ synthesize:
   workers: 2                    # local worker processes (one torch thread each); 1 grasps in-process
 ingest:
   graspxl_root: data/embedded   # GraspXL-layout root; empty: $GRASPLAT_GRASPXL_ROOT
-  graspxl_convention: original  # original (trans = MANO translation, pose minus hands_mean) | tabletop
+  graspxl_convention: original  # original (trans = MANO translation, pose minus hands_mean) | tabletop (trans = wrist,
+                                # absolute pose) | auto (the one that puts the fingertips nearest the surface)
   ycb_root: ""                  # YCB-layout root; empty: $GRASPLAT_YCB_ROOT, or no YCB
   ycb_units: auto               # auto | m | cm | mm
   lift_threshold_m: 0.005       # grasp frame: first frame the object has risen this much

@@ -69,7 +69,7 @@ class Synthesize:
 @dataclass(frozen=True)
 class Ingest:
     graspxl_root: str
-    graspxl_convention: Literal["original", "tabletop"]
+    graspxl_convention: Literal["original", "tabletop", "auto"]
     ycb_root: str
     ycb_units: Units
     lift_threshold_m: Positive

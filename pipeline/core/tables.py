@@ -19,7 +19,7 @@ import pyarrow.parquet as pq
 from pipeline.core import atomic
 from pipeline.core.ids import is_safe_id
 
-SCHEMA_VERSION = "1.4"  # 1.4: rendered PNGs packed in view_images Parquet files (views.images_file)
+SCHEMA_VERSION = "1.5"  # 1.5: grasps.tip_distance and max_penetration; 1.4: PNGs packed in view_images
 
 
 def vec(n: int) -> pa.DataType:
@@ -88,6 +88,12 @@ GRASPS = _schema("grasps", "One row per sequence: the hand at the grasp frame, i
     _f("grasp_frame", pa.int32(), "first frame, once the fingers have closed, whose object height exceeds its "
        "height at the closing frame by lift_threshold_m (the table's grasp_rule)"),
     _f("lift_height", pa.float32(), "object rise above its start height at the grasp frame", "m"),
+    _f("tip_distance", vec(5), "distance of each fingertip vertex of the loaded hand to the object's surface at the "
+       "grasp frame, thumb to pinky (near 0 for a grasp; MANO sequences on the open hand sit 9-14 mm off); NaN when "
+       "the mesh could not be read again", "m"),
+    _f("max_penetration", pa.float32(), "depth of the loaded hand's deepest vertex inside the object at the grasp "
+       "frame (inside: one ray's parity on a closed mesh, the majority of 9 rays on one with holes); NaN as above",
+       "m"),
     *_HAND,
     _f("wrist", vec(3), "wrist joint position in the object frame (hand_trans + J0)", "m"),
     _f("world_hand_rot", vec(3), "hand_rot in the world frame at the grasp frame", "rad"),

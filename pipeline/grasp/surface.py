@@ -26,13 +26,14 @@ class ObjectSurface:
         normals = np.cross(b - a, c - a)
         self.face_normals = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-20)
 
-    def query(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Signed distance [N], closest surface point [N, 3] and outward unit normal there [N, 3]."""
+    def query(self, points: np.ndarray, votes: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Signed distance [N], closest surface point [N, 3] and outward unit normal there [N, 3]; inside is decided
+        by the parity of one ray, or the majority of votes (odd) rays, which tolerates small holes."""
         q = o3d.core.Tensor(np.ascontiguousarray(points, np.float32))
         hit = self.scene.compute_closest_points(q)
         closest = hit["points"].numpy().astype(np.float64)
         normal = self.face_normals[hit["primitive_ids"].numpy().astype(np.int64)]
-        inside = self.scene.compute_occupancy(q).numpy() > 0.5
+        inside = self.scene.compute_occupancy(q, nsamples=votes).numpy() > 0.5
         dist = np.linalg.norm(points - closest, axis=1)
         return np.where(inside, -dist, dist), closest, normal
 

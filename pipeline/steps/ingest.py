@@ -15,15 +15,19 @@ from tqdm import tqdm
 from pipeline.core import camera, meshes, tables
 from pipeline.core.ids import split_for
 from pipeline.core.rejects import Rejects, display_path
+from pipeline.grasp.surface import ObjectSurface
+from pipeline.hand import HandLayer
 from pipeline.hand.asset import HandAsset
 from pipeline.hand.frames import hand_in_object_frame
-from pipeline.ingest import grasps, graspxl, ycb
+from pipeline.ingest import contact, grasps, graspxl, ycb
 from pipeline.ingest.inputs import DEFAULT_LIMITS, InputLimits, file_problem, range_problem
 
 log = logging.getLogger("grasplat.ingest")
 GRASP_RULE = ("first frame, from the one the fingers have closed in (their summed joint angles have covered "
               f"{grasps.CLOSED_SHARE:.0%} of their rise from frame 0 to their peak), at which the object's height "
               "exceeds its height at that closing frame by lift_threshold_m")
+AUTO_SAMPLE = 16  # sequences, spread over the root, that ingest.graspxl_convention=auto measures each convention on
+OPEN_HAND = "grasplat-open-hand"
 
 
 @dataclass(frozen=True)
@@ -141,6 +145,7 @@ def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects,
 class _SequenceColumns:
     """Accumulates per-frame columns of the sequences table and per-sequence grasp rows."""
 
+    convention: str = "original"  # the source convention the frames were converted from
     frames: dict = field(default_factory=lambda: {name: [] for name in tables.SEQUENCES.names})
     grasp_rows: list = field(default_factory=list)
 
@@ -162,6 +167,41 @@ class _SequenceColumns:
                 for key, value in self.frames.items()}
 
 
+@dataclass(frozen=True)
+class ObjectRef:
+    """What reading an object's sequences needs of it: its split, its radius (m) and its mesh file."""
+
+    split: str
+    radius: float
+    mesh: Path
+
+
+class _Surfaces:
+    """The surface of one object at a time, as sequences come sorted by object; None for a mesh that fails."""
+
+    def __init__(self, root: Path, limits: InputLimits) -> None:
+        self.root, self.limits, self.key, self.value = root, limits, None, None
+
+    def get(self, object_id: str, mesh: Path) -> tuple[ObjectSurface, bool] | None:
+        if self.key != object_id:
+            try:
+                info = load_checked_mesh(mesh, object_id, self.root, self.limits)
+                self.key, self.value = object_id, (ObjectSurface(info.closed.vertices, info.closed.faces),
+                                                 info.watertight)
+            except meshes.MeshError:
+                self.key, self.value = object_id, None
+        return self.value
+
+
+def _contact(layer: HandLayer, hand: HandAsset, row: dict, surface: tuple[ObjectSurface, bool] | None) -> dict:
+    """The grasp row's contact columns, NaN without a surface."""
+    if surface is None:
+        return {"tip_distance": np.full(5, np.nan, np.float32), "max_penetration": np.nan}
+    c = contact.measure(contact.posed_vertices(layer, row["hand_rot"], row["hand_pose"], row["hand_trans"]),
+                        hand.tip_vertices, *surface)
+    return {"tip_distance": c.tip_distance, "max_penetration": c.max_penetration}
+
+
 def _grasp_row(seq_id: str, entry: graspxl.SequenceEntry, seq: graspxl.Sequence, frame: int, split: str,
                rest_wrist: np.ndarray, radius: float) -> dict:
     rot, trans = hand_in_object_frame(seq.hand_rot[frame], seq.hand_trans[frame], seq.object_rot[frame],
@@ -177,49 +217,103 @@ def _grasp_row(seq_id: str, entry: graspxl.SequenceEntry, seq: graspxl.Sequence,
                                                          radius).reshape(16)}
 
 
-def _read_one(e: graspxl.SequenceEntry, root: Path, convention: str, hand: HandAsset, rest_wrist: np.ndarray,
-              limits: InputLimits) -> graspxl.Sequence:
-    """One checked sequence in the original convention; any failure is a SequenceError with the reason."""
+def _read_one(e: graspxl.SequenceEntry, root: Path, limits: InputLimits) -> graspxl.Sequence:
+    """One checked sequence as its file holds it; any failure is a SequenceError with the reason."""
     problem = file_problem(e.path, root, limits)
     if problem:
         raise graspxl.SequenceError(problem)
     try:
-        return graspxl.to_original_convention(graspxl.read_sequence(e.path, e.object_id, limits), convention,
-                                              hand.hands_mean, rest_wrist)
+        return graspxl.read_sequence(e.path, e.object_id, limits)
     except graspxl.SequenceError:
         raise
     except Exception as exc:  # the per-item boundary: whatever one file does to the reader is that file's reject
         raise graspxl.SequenceError(f"unreadable sequence: {type(exc).__name__}: {exc}".splitlines()[0]) from None
 
 
-def read_sequences(root: Path, objects: dict[str, tuple[str, float]], convention: str, hand: HandAsset,
+def _grasp(raw: graspxl.Sequence, convention: str, hand: HandAsset,
+           lift_threshold: float) -> tuple[graspxl.Sequence, int | None]:
+    """The sequence in the original convention and its grasp frame (None when the object never rises)."""
+    seq = graspxl.to_original_convention(raw, convention, hand.hands_mean, hand.rest_joints()[0])
+    return seq, grasps.grasp_frame(seq.object_trans, seq.hand_pose + hand.hands_mean, lift_threshold)
+
+
+def resolve_convention(entries: list[graspxl.SequenceEntry], objects: dict[str, ObjectRef], root: Path,
+                       hand: HandAsset, lift_threshold: float, limits: InputLimits) -> str:
+    """ingest.graspxl_convention=auto: the convention under which the fingertips lie nearest the surface at the
+    grasp frames of AUTO_SAMPLE sequences spread over the root, logged with each convention's median."""
+    usable = [e for e in entries if e.object_id in objects]
+    layer, surfaces = HandLayer(hand), _Surfaces(root, limits)
+    tips: dict[str, list[float]] = {name: [] for name in graspxl.CONVENTIONS}
+    for e in usable[::max(1, len(usable) // AUTO_SAMPLE)][:AUTO_SAMPLE]:
+        try:
+            raw = _read_one(e, root, limits)
+        except graspxl.SequenceError:
+            continue
+        ref = objects[e.object_id]
+        for name, found in tips.items():
+            seq, frame = _grasp(raw, name, hand, lift_threshold)
+            if frame is not None:
+                row = _grasp_row("", e, seq, frame, ref.split, hand.rest_joints()[0], ref.radius)
+                found.append(float(np.median(_contact(layer, hand, row, surfaces.get(e.object_id, ref.mesh))[
+                    "tip_distance"])))
+    medians = {name: float(np.nanmedian(found)) if np.isfinite(found).any() else np.inf
+               for name, found in tips.items()}
+    chosen = contact.pick_convention(medians)
+    shown = ", ".join(f"{name} {1000 * m:.1f} mm" for name, m in medians.items())
+    log.info("ingest.graspxl_convention=auto chose %s: median fingertip distance to the surface at the grasp frame "
+             "over %d sampled sequences: %s", chosen, max(map(len, tips.values())), shown)
+    return chosen
+
+
+def read_sequences(root: Path, objects: dict[str, ObjectRef], convention: str, hand: HandAsset,
                    lift_threshold: float, base: Path, rejects: Rejects,
                    limits: InputLimits = DEFAULT_LIMITS) -> _SequenceColumns:
-    """Frames and grasp rows of every usable sequence whose object (id -> split, radius) was ingested."""
+    """Frames and grasp rows (with the loaded hand's contact at the grasp frame) of every usable sequence whose
+    object was ingested; convention auto is resolved first."""
     entries, problems = graspxl.find_sequences(root)
     for item, path, reason in problems:
         rejects.add("sequence", item, display_path(path, base), reason)
-    rest_wrist = hand.rest_joints()[0]
-    out = _SequenceColumns()
+    if convention == "auto":
+        convention = resolve_convention(entries, objects, root, hand, lift_threshold, limits)
+    out, layer, surfaces = _SequenceColumns(convention=convention), HandLayer(hand), _Surfaces(root, limits)
     for e in tqdm(entries, desc="sequences", unit="seq", disable=None):
         item, shown = f"{e.object_id}/{e.dataset}/{e.attempt}", display_path(e.path, base)
         if e.object_id not in objects:
             rejects.add("sequence", item, shown, f"no ingested object '{e.object_id}' for this sequence")
             continue
         try:
-            seq = _read_one(e, root, convention, hand, rest_wrist, limits)
+            seq, frame = _grasp(_read_one(e, root, limits), convention, hand, lift_threshold)
         except graspxl.SequenceError as exc:
             rejects.add("sequence", item, shown, str(exc))
             continue
         seq_id = out.add_frames(e, seq)
-        frame = grasps.grasp_frame(seq.object_trans, seq.hand_pose + hand.hands_mean, lift_threshold)
         if frame is None:
             rejects.add("grasp", seq_id, shown, f"object never rises {lift_threshold * 1000:.1f} mm above its height "
                         "once the fingers have closed")
             continue
-        split, radius = objects[e.object_id]
-        out.grasp_rows.append(_grasp_row(seq_id, e, seq, frame, split, rest_wrist, radius))
+        ref = objects[e.object_id]
+        row = _grasp_row(seq_id, e, seq, frame, ref.split, hand.rest_joints()[0], ref.radius)
+        out.grasp_rows.append({**row, **_contact(layer, hand, row, surfaces.get(e.object_id, ref.mesh))})
     return out
+
+
+def _check_contact(root: Path, hand: HandAsset, convention: str, rows: list[dict]) -> None:
+    """Warn once when the grasps' fingertips are implausibly far from their objects (a wrong convention or hand),
+    or when sequences grasplat did not synthesise are applied to the open hand, with the medians."""
+    tips = [float(np.median(r["tip_distance"])) for r in rows if np.isfinite(r["tip_distance"]).all()]
+    if not tips:
+        return
+    depth = f"{1000 * np.nanmedian([r['max_penetration'] for r in rows]):.1f} mm"
+    if np.median(tips) > contact.PLAUSIBLE_TIP_M:
+        log.warning("at the grasp frames of %d grasps the fingertips lie a median %.1f mm from the surface (a grasp's "
+                    "are within %.0f mm) under ingest.graspxl_convention=%s and hand %s: check both (auto picks the "
+                    "convention by this measure)", len(tips), 1000 * np.median(tips), 1000 * contact.PLAUSIBLE_TIP_M,
+                    convention, hand.name)
+    elif hand.name == OPEN_HAND and not (Path(root) / graspxl.EMBEDDED_MARKER).is_file():
+        log.warning("GraspXL sequences applied to the open hand asset, which is not MANO: at the grasp frames of %d "
+                    "grasps its fingertips lie a median %.1f mm from the surface and it reaches a median %s into the "
+                    "object; set hand.model to MANO_RIGHT.pkl for the hand they were made with", len(tips),
+                    1000 * np.median(tips), depth)
 
 
 def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, ycb_units: str, hand: HandAsset,
@@ -227,8 +321,8 @@ def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, yc
            limits: InputLimits = DEFAULT_LIMITS) -> IngestResult:
     """Read every input, reject what is broken or past limits with a reason, and build the four tables
     (val_fraction of the objects not in the test split go to the validation split)."""
-    if convention not in graspxl.CONVENTIONS:
-        raise ValueError(f"graspxl convention must be one of {graspxl.CONVENTIONS}, not {convention!r}")
+    if convention not in (*graspxl.CONVENTIONS, "auto"):
+        raise ValueError(f"graspxl convention must be one of {(*graspxl.CONVENTIONS, 'auto')}, not {convention!r}")
     if not lift_threshold > 0:
         raise ValueError(f"ingest.lift_threshold_m must be above 0, not {lift_threshold!r}")
     for name, root in (("GraspXL", graspxl_root), ("YCB", ycb_root)):
@@ -242,13 +336,17 @@ def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, yc
             rejects.add("object", row["object_id"], row["mesh_path"], "duplicate object id")
         else:
             rows.append(row)
-    objects = {r["object_id"]: (r["split"], 0.5 * float(np.linalg.norm(r["extents"]))) for r in rows}
+    objects = {r["object_id"]: ObjectRef(r["split"], 0.5 * float(np.linalg.norm(r["extents"])),
+                                         Path(base) / r["mesh_path"]) for r in rows}
     seqs = read_sequences(graspxl_root, objects, convention, hand, lift_threshold, base, rejects, limits) \
-        if graspxl_root else _SequenceColumns()
+        if graspxl_root else _SequenceColumns(convention="original" if convention == "auto" else convention)
     _check_synthesis_hand(graspxl_root, hand)
+    asked = {"requested_convention": "auto"} if convention == "auto" else {}
+    convention = seqs.convention
+    _check_contact(graspxl_root, hand, convention, seqs.grasp_rows)
     hand_meta = {"hand_model": hand.name, "hand_model_sha256": hand.checksum(),
                  "rest_wrist_J0": [round(float(x), 9) for x in hand.rest_joints()[0]]}
-    seq_meta = {"source_convention": convention, "stored_convention": "original", "fps": graspxl.FPS,
+    seq_meta = {"source_convention": convention, **asked, "stored_convention": "original", "fps": graspxl.FPS,
                 **({"hand_model": hand.name, "hand_model_sha256": hand.checksum()} if convention != "original" else {})}
     return IngestResult(
         objects=tables.build_table(tables.OBJECTS, tables.rows_to_columns(tables.OBJECTS, rows)),
@@ -256,5 +354,5 @@ def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, yc
         grasps=tables.with_metadata(
             tables.build_table(tables.GRASPS, tables.rows_to_columns(tables.GRASPS, seqs.grasp_rows)),
             {"grasp_rule": GRASP_RULE, "lift_threshold_m": lift_threshold, "source_convention": convention,
-             **hand_meta}),
+             **asked, **hand_meta}),
         rejects=rejects.table())

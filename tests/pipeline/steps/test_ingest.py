@@ -1,5 +1,7 @@
 import hashlib
+import logging
 import os
+import shutil
 
 import numpy as np
 import pytest
@@ -74,6 +76,43 @@ def test_object_frame_grasp_reproduces_the_world_hand(fixture_result, open_hand)
     assert (moved - world).abs().max() < 1e-5
     wrist = layer(t("hand_rot"), t("hand_pose"), None, t("hand_trans")).joints[:, 0]
     assert (wrist - t("wrist")).abs().max() < 1e-6
+
+
+def test_the_fixture_grasps_carry_their_contact_and_auto_picks_original(graspxl_example, open_hand, caplog):
+    caplog.set_level(logging.INFO, "grasplat.ingest")
+    r = _run(graspxl_example, open_hand, graspxl_example, convention="auto")
+    assert "ingest.graspxl_convention=auto chose original" in caplog.text
+    assert r.grasps.schema.metadata[b"source_convention"] == b'"original"'
+    assert r.grasps.schema.metadata[b"requested_convention"] == b'"auto"'
+    g = r.grasps.to_pandas()
+    tips = np.median(np.stack(g.tip_distance), axis=1)
+    assert np.isfinite(g.max_penetration).all() and 0.002 < np.median(tips) < 0.03  # the open hand is not MANO
+    assert "GraspXL sequences applied to the open hand asset, which is not MANO" in caplog.text
+    assert f"a median {1000 * np.median(tips):.1f} mm from the surface" in caplog.text
+
+
+def test_auto_picks_tabletop_for_tabletop_files_and_a_wrong_convention_warns(tmp_path, one_object_dataset, open_hand,
+                                                                           caplog):
+    root, original = one_object_dataset
+    table = tmp_path / "tabletop"
+    shutil.copytree(root / "object_dataset", table / "object_dataset")
+    for path in sorted(root.glob("mano_dataset_*/*/*/mano_*.npy")):
+        data = np.load(path, allow_pickle=True).item()  # this test's own synthesised file
+        hand = data["right_hand"]
+        data["right_hand"] = {**hand, "pose": (hand["pose"] + open_hand.hands_mean).astype(np.float32),
+                              "trans": (hand["trans"] + open_hand.rest_joints()[0]).astype(np.float32)}
+        (table / path.relative_to(root)).parent.mkdir(parents=True, exist_ok=True)
+        np.save(table / path.relative_to(root), np.array(data, dtype=object), allow_pickle=True)
+    caplog.set_level(logging.INFO, "grasplat.ingest")
+    auto = _run(table, open_hand, tmp_path, convention="auto")
+    assert "auto chose tabletop" in caplog.text and auto.grasps.schema.metadata[b"source_convention"] == b'"tabletop"'
+    a, b = original.grasps.to_pandas(), auto.grasps.to_pandas()
+    for col in ("hand_rot", "hand_pose", "hand_trans", "tip_distance"):
+        np.testing.assert_allclose(np.stack(a[col]), np.stack(b[col]), atol=1e-5)
+    assert np.median(np.stack(b.tip_distance)) < 0.01  # the synthesiser's grasps touch their object
+    caplog.clear()
+    _run(table, open_hand, tmp_path, convention="original")
+    assert "under ingest.graspxl_convention=original and hand grasplat-open-hand: check both" in caplog.text
 
 
 def test_tabletop_convention_reads_to_the_same_tables(tmp_path, open_hand):
