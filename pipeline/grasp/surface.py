@@ -10,30 +10,56 @@ from __future__ import annotations
 import numpy as np
 import open3d as o3d
 import torch
+from scipy.spatial import cKDTree
 from torch import Tensor
 
 
-class ObjectSurface:
-    """A closed triangle mesh (metres) to query; signed distance is negative inside."""
+PAD_RADIUS_M = 0.004  # a fingertip pad meets the surface over about this radius: normals are averaged over it
+OPEN_MESH_VOTES = 9  # rays whose majority decides inside on a mesh that is not closed (holes, an open base)
 
-    def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
+
+def pad_normals(centres: np.ndarray, normals: np.ndarray, radius: float) -> np.ndarray:  # [F, 3], [F, 3] area-scaled
+    """Unit normals [F, 3]: each face's area-weighted mean over the faces whose centres lie within radius and that
+    face its way (cos > 0.5), so a noisy scan's contact normal is the pad's, and a thin wall's two sides stay apart."""
+    unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-20)
+    if radius <= 0:
+        return unit
+    pairs = cKDTree(centres).query_pairs(radius, output_type="ndarray")
+    pairs = pairs[np.einsum("ij,ij->i", unit[pairs[:, 0]], unit[pairs[:, 1]]) > 0.5]
+    total = normals.copy()
+    np.add.at(total, pairs[:, 0], normals[pairs[:, 1]])
+    np.add.at(total, pairs[:, 1], normals[pairs[:, 0]])
+    return total / np.maximum(np.linalg.norm(total, axis=1, keepdims=True), 1e-20)
+
+
+def is_closed(faces: np.ndarray) -> bool:  # [F, 3]
+    """Whether every edge is shared by exactly two faces (no holes, no open seams)."""
+    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    counts = np.unique(edges, axis=0, return_counts=True)[1]
+    return bool(len(counts)) and bool((counts == 2).all())
+
+
+class ObjectSurface:
+    """A triangle mesh (metres) to query; signed distance is negative inside (one ray's parity on a closed mesh,
+    the majority of OPEN_MESH_VOTES rays on one with holes), normals are pad_normals."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, normal_radius: float = PAD_RADIUS_M) -> None:
         self.vertices = np.asarray(vertices, np.float64)
         self.faces = np.asarray(faces, np.int64)
         self.scene = o3d.t.geometry.RaycastingScene()
         self.scene.add_triangles(o3d.core.Tensor(self.vertices.astype(np.float32)),
                                  o3d.core.Tensor(self.faces.astype(np.uint32)))
         a, b, c = (self.vertices[self.faces[:, i]] for i in range(3))
-        normals = np.cross(b - a, c - a)
-        self.face_normals = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-20)
+        self.face_normals = pad_normals((a + b + c) / 3, np.cross(b - a, c - a), normal_radius)
+        self.votes = 1 if is_closed(self.faces) else OPEN_MESH_VOTES
 
-    def query(self, points: np.ndarray, votes: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Signed distance [N], closest surface point [N, 3] and outward unit normal there [N, 3]; inside is decided
-        by the parity of one ray, or the majority of votes (odd) rays, which tolerates small holes."""
+    def query(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Signed distance [N], closest surface point [N, 3] and outward unit normal there [N, 3]."""
         q = o3d.core.Tensor(np.ascontiguousarray(points, np.float32))
         hit = self.scene.compute_closest_points(q)
         closest = hit["points"].numpy().astype(np.float64)
         normal = self.face_normals[hit["primitive_ids"].numpy().astype(np.int64)]
-        inside = self.scene.compute_occupancy(q, nsamples=votes).numpy() > 0.5
+        inside = self.scene.compute_occupancy(q, nsamples=self.votes).numpy() > 0.5
         dist = np.linalg.norm(points - closest, axis=1)
         return np.where(inside, -dist, dist), closest, normal
 

@@ -14,7 +14,6 @@ from pipeline.hand import HandLayer
 # A grasp's median fingertip distance past which no convention is taken as plausible: MANO's grasps of GraspXL
 # touch the surface, the open hand on them sits 9-14 mm off, and the wrong convention 80-100 mm.
 PLAUSIBLE_TIP_M = 0.03
-OPEN_MESH_VOTES = 9  # rays whose majority decides inside for a mesh that is not closed (holes, open seams)
 
 
 @dataclass(frozen=True)
@@ -35,10 +34,9 @@ def posed_vertices(layer: HandLayer, rot: np.ndarray, pose: np.ndarray, trans: n
         return layer(t(rot), t(pose), None, t(trans)).vertices[0].numpy().astype(np.float64)
 
 
-def measure(vertices: np.ndarray, tips: np.ndarray, surface: ObjectSurface, closed: bool) -> Contact:
-    """The contact of hand vertices [V, 3] with tip vertex indices [5] against the surface; inside is one ray's
-    parity on a closed mesh, else the majority of OPEN_MESH_VOTES rays."""
-    signed, _, _ = surface.query(vertices, votes=1 if closed else OPEN_MESH_VOTES)
+def measure(vertices: np.ndarray, tips: np.ndarray, surface: ObjectSurface) -> Contact:
+    """The contact of hand vertices [V, 3] with tip vertex indices [5] against the surface."""
+    signed, _, _ = surface.query(vertices)
     return Contact(tip_distance=np.abs(signed[tips]).astype(np.float32), max_penetration=float(max(0.0, -signed.min())))
 
 

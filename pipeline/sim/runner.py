@@ -77,14 +77,13 @@ def from_predictions(predictions: pa.Table, grasps: pa.Table, views: pa.Table, m
 
 
 class MeshDepth:
-    """How deep points go inside a closed object mesh (the grasp optimiser's open3d surface queries)."""
+    """How deep points go inside an object mesh (the grasp optimiser's open3d surface queries, which take the
+    majority of several rays as inside on a mesh with holes)."""
 
     def __init__(self, mesh: trimesh.Trimesh) -> None:
-        self.surface = ObjectSurface(mesh.vertices, mesh.faces) if mesh.is_watertight else None
+        self.surface = ObjectSurface(mesh.vertices, mesh.faces)
 
-    def __call__(self, points: np.ndarray) -> float | None:  # [V, 3] -> m, None when the mesh is not closed
-        if self.surface is None:
-            return None
+    def __call__(self, points: np.ndarray) -> float:  # [V, 3] -> m
         return float(max(0.0, -self.surface.query(np.asarray(points, np.float64))[0].min()))
 
 

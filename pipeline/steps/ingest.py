@@ -182,23 +182,22 @@ class _Surfaces:
     def __init__(self, root: Path, limits: InputLimits) -> None:
         self.root, self.limits, self.key, self.value = root, limits, None, None
 
-    def get(self, object_id: str, mesh: Path) -> tuple[ObjectSurface, bool] | None:
+    def get(self, object_id: str, mesh: Path) -> ObjectSurface | None:
         if self.key != object_id:
             try:
                 info = load_checked_mesh(mesh, object_id, self.root, self.limits)
-                self.key, self.value = object_id, (ObjectSurface(info.closed.vertices, info.closed.faces),
-                                                 info.watertight)
+                self.key, self.value = object_id, ObjectSurface(info.closed.vertices, info.closed.faces)
             except meshes.MeshError:
                 self.key, self.value = object_id, None
         return self.value
 
 
-def _contact(layer: HandLayer, hand: HandAsset, row: dict, surface: tuple[ObjectSurface, bool] | None) -> dict:
+def _contact(layer: HandLayer, hand: HandAsset, row: dict, surface: ObjectSurface | None) -> dict:
     """The grasp row's contact columns, NaN without a surface."""
     if surface is None:
         return {"tip_distance": np.full(5, np.nan, np.float32), "max_penetration": np.nan}
     c = contact.measure(contact.posed_vertices(layer, row["hand_rot"], row["hand_pose"], row["hand_trans"]),
-                        hand.tip_vertices, *surface)
+                        hand.tip_vertices, surface)
     return {"tip_distance": c.tip_distance, "max_penetration": c.max_penetration}
 
 
