@@ -78,7 +78,8 @@ def main() -> None:
     print(f"hand: {asset.name}; {len(real)} GraspXL example meshes, {len(args.scan_like)} scan-like meshes")
     baseline = _report("clean", model, [_clean(i) for i in args.scan_like], settings, check)
     rate = _report("scan", model, scans, settings, check)
-    print(f"scan-like pass rate {rate:.0%} against clean {baseline:.0%}: ratio {rate / baseline:.2f} (bar: 70% of slots)")
+    print(f"scan-like pass rate {rate:.0%} against clean {baseline:.0%}: ratio {rate / baseline:.2f} "
+          "(bar: 70% of slots)")
 
 
 if __name__ == "__main__":

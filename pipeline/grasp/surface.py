@@ -13,7 +13,6 @@ import torch
 from scipy.spatial import cKDTree
 from torch import Tensor
 
-
 PAD_RADIUS_M = 0.004  # a fingertip pad meets the surface over about this radius: normals are averaged over it
 OPEN_MESH_VOTES = 9  # rays whose majority decides inside on a mesh that is not closed (holes, an open base)
 
