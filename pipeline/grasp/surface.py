@@ -15,19 +15,32 @@ from torch import Tensor
 
 PAD_RADIUS_M = 0.004  # a fingertip pad meets the surface over about this radius: normals are averaged over it
 OPEN_MESH_VOTES = 9  # rays whose majority decides inside on a mesh that is not closed (holes, an open base)
+EXACT_PAD_FACES = 50_000  # up to this many faces, pad normals average over every face within the pad's radius
+PAD_NEIGHBOURS = 16  # above it, over at most this many nearest faces, a chunk of EXACT_PAD_FACES at a time
 
 
 def pad_normals(centres: np.ndarray, normals: np.ndarray, radius: float) -> np.ndarray:  # [F, 3], [F, 3] area-scaled
     """Unit normals [F, 3]: each face's area-weighted mean over the faces whose centres lie within radius and that
-    face its way (cos > 0.5), so a noisy scan's contact normal is the pad's, and a thin wall's two sides stay apart."""
+    face its way (cos > 0.5), so a noisy scan's contact normal is the pad's, and a thin wall's two sides stay apart.
+    Meshes over EXACT_PAD_FACES faces average over the PAD_NEIGHBOURS nearest of those, in chunks, so that
+    memory stays bounded however dense the scan."""
     unit = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-20)
     if radius <= 0:
         return unit
-    pairs = cKDTree(centres).query_pairs(radius, output_type="ndarray")
-    pairs = pairs[np.einsum("ij,ij->i", unit[pairs[:, 0]], unit[pairs[:, 1]]) > 0.5]
-    total = normals.copy()
-    np.add.at(total, pairs[:, 0], normals[pairs[:, 1]])
-    np.add.at(total, pairs[:, 1], normals[pairs[:, 0]])
+    tree, total = cKDTree(centres), normals.copy()
+    if len(centres) <= EXACT_PAD_FACES:
+        pairs = tree.query_pairs(radius, output_type="ndarray")
+        pairs = pairs[np.einsum("ij,ij->i", unit[pairs[:, 0]], unit[pairs[:, 1]]) > 0.5]
+        np.add.at(total, pairs[:, 0], normals[pairs[:, 1]])
+        np.add.at(total, pairs[:, 1], normals[pairs[:, 0]])
+    else:
+        for start in range(0, len(centres), EXACT_PAD_FACES):
+            rows = slice(start, start + EXACT_PAD_FACES)
+            dist, near = tree.query(centres[rows], k=PAD_NEIGHBOURS + 1, distance_upper_bound=radius)
+            found = np.isfinite(dist[:, 1:])
+            near = np.where(found, near[:, 1:], 0)  # the first neighbour is the face itself
+            keep = found & (np.einsum("fkj,fj->fk", unit[near], unit[rows]) > 0.5)
+            total[rows] += (normals[near] * keep[..., None]).sum(axis=1)
     return total / np.maximum(np.linalg.norm(total, axis=1, keepdims=True), 1e-20)
 
 

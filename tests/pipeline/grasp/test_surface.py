@@ -29,3 +29,16 @@ def test_an_open_mesh_is_queried_by_a_majority_of_rays():
     assert not is_closed(box.faces[~base]) and open_box.votes == OPEN_MESH_VOTES
     inside = np.array([[0.0, 0.0, 0.0], [0.02, -0.03, 0.01], [0.03, 0.03, -0.02]])
     assert (open_box.query(inside)[0] < 0).all() and (open_box.query(inside + [0, 0, 0.2])[0] > 0).all()
+
+
+def test_dense_meshes_average_over_their_nearest_faces_and_agree_with_the_exact_average(monkeypatch):
+    import pipeline.grasp.surface as surface
+
+    rng = np.random.default_rng(1)
+    sphere = trimesh.creation.icosphere(5, radius=0.05)  # 20k faces, centres about 1.4 mm apart
+    sphere.vertices += rng.normal(0, 0.0002, sphere.vertices.shape)
+    args = sphere.triangles_center, sphere.face_normals * sphere.area_faces[:, None], 0.002
+    exact = pad_normals(*args)
+    monkeypatch.setattr(surface, "EXACT_PAD_FACES", 5000)  # four chunks through the nearest-faces path
+    nearest = pad_normals(*args)
+    assert np.degrees(np.arccos(np.clip((exact * nearest).sum(1), -1, 1))).max() < 1.0
