@@ -27,16 +27,21 @@ VISUAL_WORDS = ("textured", "visual")
 MAX_TEXTURE_PROBE = 2**16  # bytes of an OBJ read for its mtllib line, and the most of an MTL read for map_Kd
 
 
+def _inside(path: Path, folder: Path) -> bool:
+    """Whether path, its links followed, lies in folder (nothing is opened)."""
+    return Path(os.path.realpath(path)).is_relative_to(os.path.realpath(folder))
+
+
 def _has_texture(obj: Path) -> bool:
-    """Whether the OBJ's first mtllib (in its first 64 kB) names a small regular MTL beside it with a map_Kd."""
-    if obj.suffix.lower() != ".obj":
+    """Whether the OBJ's first mtllib (in its first 64 kB) names a small regular MTL beside it with a map_Kd; an
+    OBJ or MTL that is a link out of the folder is not opened."""
+    if obj.suffix.lower() != ".obj" or not _inside(obj, obj.parent):
         return False
     with obj.open("rb") as f:
         head = f.read(MAX_TEXTURE_PROBE).decode("utf-8", "replace")
     names = [line.split(None, 1)[1].strip() for line in head.splitlines() if line.startswith("mtllib ")]
     mtl = obj.parent / names[0] if names else None
-    if mtl is None or not mtl.is_file() or mtl.parent.resolve() != obj.parent.resolve() \
-            or mtl.stat().st_size > MAX_TEXTURE_PROBE:
+    if mtl is None or not mtl.is_file() or not _inside(mtl, obj.parent) or mtl.stat().st_size > MAX_TEXTURE_PROBE:
         return False
     return "map_Kd" in mtl.read_text("utf-8", "replace")
 

@@ -33,3 +33,13 @@ def test_a_folder_with_only_a_collision_mesh_is_a_problem_not_silence(tmp_path):
     entries, problems = find_ycb(folder)
     assert entries == [] and problems == [("only_hull", folder, "no textured.obj or mesh file found (collision "
                                                                 "meshes are not used)")]
+
+
+def test_a_mesh_linked_from_outside_the_folder_is_never_opened_to_pick_one(tmp_path):
+    outside = write_flat_mi_ycb(tmp_path / "elsewhere", "box_000", 1.0)  # textured, but out of the YCB root
+    folder = tmp_path / "ycb" / "scan"
+    folder.mkdir(parents=True)
+    (folder / "scan_a.obj").symlink_to(outside)
+    (folder / "scan_b.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    entries, problems = find_ycb(tmp_path / "ycb")  # read, the link's textured material would have picked it
+    assert entries == [] and problems == [("scan", folder, "2 mesh files and none preferred: scan_a.obj, scan_b.obj")]
