@@ -24,8 +24,7 @@ from pipeline.grasp.synthesize import SynthSettings, final_tries, synthesize_gra
 from pipeline.grasp.target import GraspObject, load_grasp_object
 from pipeline.hand import load_hand
 from pipeline.ingest import graspxl
-from pipeline.objects.catalog import generate_object
-from pipeline.objects.scan_like import scan_like
+from pipeline.objects.scan_like import clean_surface, scan_like
 from pipeline.sim.validation import TrialCheck
 
 FIXTURE = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "graspxl_example"
@@ -34,13 +33,6 @@ SCAN_LIKE = ("mug_003", "pot_006", "spray_008", "bottle_002", "bowl_007", "torus
 
 def _grasp_object(object_id: str, mesh: trimesh.Trimesh) -> GraspObject:
     return GraspObject(object_id, ObjectSurface(mesh.vertices, mesh.faces), mesh, np.full(3, 0.7))
-
-
-def _clean(object_id: str) -> GraspObject:
-    uv = generate_object(object_id, 0, 16)[0]
-    mesh = trimesh.Trimesh(uv.vertices, uv.faces, process=False)
-    mesh.merge_vertices(merge_tex=True, merge_norm=True)
-    return _grasp_object(object_id, mesh)
 
 
 def pass_rate(model: GraspModel, obj: GraspObject, settings: SynthSettings, check: TrialCheck) -> tuple[int, int]:
@@ -76,7 +68,7 @@ def main() -> None:
         if FIXTURE.is_dir() else []
     scans = real + [_grasp_object(f"{i}_scan", scan_like(i, 0)) for i in args.scan_like]
     print(f"hand: {asset.name}; {len(real)} GraspXL example meshes, {len(args.scan_like)} scan-like meshes")
-    baseline = _report("clean", model, [_clean(i) for i in args.scan_like], settings, check)
+    baseline = _report("clean", model, [_grasp_object(i, clean_surface(i, 0)) for i in args.scan_like], settings, check)
     rate = _report("scan", model, scans, settings, check)
     print(f"scan-like pass rate {rate:.0%} against clean {baseline:.0%}: ratio {rate / baseline:.2f} "
           "(bar: 70% of slots)")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 from dataclasses import dataclass, fields
@@ -68,8 +69,10 @@ class HandAsset:
         """The 16 rest-pose joints [16, 3] at zero shape."""
         return self.J_regressor @ self.v_template
 
-    def sealed_faces(self) -> np.ndarray:  # -> [F + C, 3]
-        """The faces and the wrist cap: a closed surface, so that no view sees into the hand through the wrist."""
+    @functools.cached_property
+    def sealed_faces(self) -> np.ndarray:  # [F + C, 3]
+        """The faces and the wrist cap: a closed surface, so that no view sees into the hand through the wrist
+        (computed once per asset)."""
         return np.concatenate([self.faces, wrist_cap(self.faces, self.v_template)])
 
 

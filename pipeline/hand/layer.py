@@ -49,7 +49,7 @@ class HandLayer(torch.nn.Module):
         buf("hands_mean", asset.hands_mean)
         buf("components", asset.hands_components[:num_pca_comps])
         buf("faces", asset.faces, torch.long)
-        buf("sealed_faces", asset.sealed_faces(), torch.long)
+        buf("sealed_faces", asset.sealed_faces, torch.long)
         buf("tips", asset.tip_vertices, torch.long)
         self.parents = [int(p) for p in asset.parents]
 

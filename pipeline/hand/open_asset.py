@@ -25,6 +25,7 @@ from pipeline.hand import asset as asset_module
 from pipeline.hand.asset import HandAsset, load_npz, save_npz
 
 NUM_VERTS = 778
+OPEN_ASSET_NAME = "grasplat-open-hand"  # the asset's name: results computed with it say so
 TIP_VERTICES = (745, 317, 444, 556, 673)  # thumb, index, middle, ring, pinky: MANO's (manopth) tip indices
 RING = 10  # vertices around a finger
 WRIST_RING = 16  # vertices around the wrist opening
@@ -489,7 +490,7 @@ def generate_open_asset() -> HandAsset:
     frames = anatomy.joint_frames(reg @ template)
     mean, components = anatomy.pose_pca(anatomy.sample_synergy_poses(frames, 4000, POSE_SEED))
     return HandAsset(
-        name="grasplat-open-hand", v_template=template, faces=inverse[topo.faces], J_regressor=reg,
+        name=OPEN_ASSET_NAME, v_template=template, faces=inverse[topo.faces], J_regressor=reg,
         weights=weights[order], shapedirs=np.stack(dirs, axis=-1)[order], posedirs=np.zeros((NUM_VERTS, 3, 135)),
         parents=np.array(anatomy.PARENTS), hands_mean=mean, hands_components=components,
         tip_vertices=np.array(TIP_VERTICES))

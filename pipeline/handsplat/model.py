@@ -25,7 +25,7 @@ def rest_vertices(asset: HandAsset) -> Tensor:  # -> [1, 778, 3]
 
 def faces_of(asset: HandAsset) -> Tensor:  # -> [F + C, 3] long
     """The faces Gaussians bind to: the asset's, with the wrist cap."""
-    return torch.as_tensor(asset.sealed_faces(), dtype=torch.long)
+    return torch.as_tensor(asset.sealed_faces, dtype=torch.long)
 
 
 def bind_to_faces(asset: HandAsset, per_face: int, sh_degree: int, seed: int = 0) -> Gaussians:
@@ -72,7 +72,7 @@ def from_splats(splats: Splats, asset: HandAsset, source: str = "PLY") -> Gaussi
     if bound_to != asset.checksum():
         raise PlyError(f"{source}: bound to hand asset {bound_to}, not to {asset.name} ({asset.checksum()})")
     face_index = torch.as_tensor(splats.extras["face_index"].astype(np.int64))
-    faces = len(asset.sealed_faces())
+    faces = len(asset.sealed_faces)
     if face_index.min() < 0 or face_index.max() >= faces:
         raise PlyError(f"{source}: face index outside the asset's {faces} faces (wrist cap included)")
     local = torch.as_tensor(np.stack([splats.extras[n] for n in LOCAL], 1).astype(np.float32))

@@ -41,7 +41,7 @@ def render_hand_views(renderer: Renderer, asset: HandAsset, poses: pa.Table, vie
     for pose in poses.to_pylist():
         with torch.no_grad():
             verts = layer(torch.zeros(1, 3), torch.as_tensor(pose["hand_pose"])[None]).vertices[0].numpy()
-        renderer.set_mesh(HAND, trimesh.Trimesh(verts, asset.sealed_faces(), vertex_colors=colors, process=False))
+        renderer.set_mesh(HAND, trimesh.Trimesh(verts, asset.sealed_faces, vertex_colors=colors, process=False))
         center = 0.5 * (verts.max(axis=0) + verts.min(axis=0))
         radius = camera.distance_for_fov(float(np.linalg.norm(verts - center, axis=1).max()), settings.fov_deg,
                                          fill=0.9)

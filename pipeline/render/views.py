@@ -41,7 +41,7 @@ def hand_mesh(layer: HandLayer, asset: HandAsset, grasp: dict) -> trimesh.Trimes
 
     with torch.no_grad():
         verts = layer(t("hand_rot"), t("hand_pose"), t("betas"), t("hand_trans")).vertices[0].numpy()
-    return trimesh.Trimesh(verts, asset.sealed_faces(), vertex_colors=skin_colors(asset), process=False)
+    return trimesh.Trimesh(verts, asset.sealed_faces, vertex_colors=skin_colors(asset), process=False)
 
 
 def input_camera_in_object_frame(grasp: dict, start_rot: np.ndarray, start_trans: np.ndarray) -> np.ndarray:

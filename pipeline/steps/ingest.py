@@ -19,6 +19,7 @@ from pipeline.grasp.surface import ObjectSurface
 from pipeline.hand import HandLayer
 from pipeline.hand.asset import HandAsset
 from pipeline.hand.frames import hand_in_object_frame
+from pipeline.hand.open_asset import OPEN_ASSET_NAME
 from pipeline.ingest import contact, grasps, graspxl, ycb
 from pipeline.ingest.inputs import DEFAULT_LIMITS, InputLimits, file_problem, range_problem
 
@@ -27,7 +28,6 @@ GRASP_RULE = ("first frame, from the one the fingers have closed in (their summe
               f"{grasps.CLOSED_SHARE:.0%} of their rise from frame 0 to their peak), at which the object's height "
               "exceeds its height at that closing frame by lift_threshold_m")
 AUTO_SAMPLE = 16  # sequences, spread over the root, that ingest.graspxl_convention=auto measures each convention on
-OPEN_HAND = "grasplat-open-hand"
 
 
 @dataclass(frozen=True)
@@ -229,10 +229,10 @@ def _read_one(e: graspxl.SequenceEntry, root: Path, limits: InputLimits) -> gras
         raise graspxl.SequenceError(f"unreadable sequence: {type(exc).__name__}: {exc}".splitlines()[0]) from None
 
 
-def _grasp(raw: graspxl.Sequence, convention: str, hand: HandAsset,
+def _grasp(raw: graspxl.Sequence, convention: str, hand: HandAsset, rest_wrist: np.ndarray,
            lift_threshold: float) -> tuple[graspxl.Sequence, int | None]:
     """The sequence in the original convention and its grasp frame (None when the object never rises)."""
-    seq = graspxl.to_original_convention(raw, convention, hand.hands_mean, hand.rest_joints()[0])
+    seq = graspxl.to_original_convention(raw, convention, hand.hands_mean, rest_wrist)
     return seq, grasps.grasp_frame(seq.object_trans, seq.hand_pose + hand.hands_mean, lift_threshold)
 
 
@@ -241,7 +241,7 @@ def resolve_convention(entries: list[graspxl.SequenceEntry], objects: dict[str, 
     """ingest.graspxl_convention=auto: the convention under which the fingertips lie nearest the surface at the
     grasp frames of AUTO_SAMPLE sequences spread over the root, logged with each convention's median."""
     usable = [e for e in entries if e.object_id in objects]
-    layer, surfaces = HandLayer(hand), _Surfaces(root, limits)
+    layer, surfaces, rest_wrist = HandLayer(hand), _Surfaces(root, limits), hand.rest_joints()[0]
     tips: dict[str, list[float]] = {name: [] for name in graspxl.CONVENTIONS}
     for e in usable[::max(1, len(usable) // AUTO_SAMPLE)][:AUTO_SAMPLE]:
         try:
@@ -250,9 +250,9 @@ def resolve_convention(entries: list[graspxl.SequenceEntry], objects: dict[str, 
             continue
         ref = objects[e.object_id]
         for name, found in tips.items():
-            seq, frame = _grasp(raw, name, hand, lift_threshold)
+            seq, frame = _grasp(raw, name, hand, rest_wrist, lift_threshold)
             if frame is not None:
-                row = _grasp_row("", e, seq, frame, ref.split, hand.rest_joints()[0], ref.radius)
+                row = _grasp_row("", e, seq, frame, ref.split, rest_wrist, ref.radius)
                 found.append(float(np.median(_contact(layer, hand, row, surfaces.get(e.object_id, ref.mesh))[
                     "tip_distance"])))
     medians = {name: float(np.nanmedian(found)) if np.isfinite(found).any() else np.inf
@@ -275,13 +275,14 @@ def read_sequences(root: Path, objects: dict[str, ObjectRef], convention: str, h
     if convention == "auto":
         convention = resolve_convention(entries, objects, root, hand, lift_threshold, limits)
     out, layer, surfaces = _SequenceColumns(convention=convention), HandLayer(hand), _Surfaces(root, limits)
+    rest_wrist = hand.rest_joints()[0]
     for e in tqdm(entries, desc="sequences", unit="seq", disable=None):
         item, shown = f"{e.object_id}/{e.dataset}/{e.attempt}", display_path(e.path, base)
         if e.object_id not in objects:
             rejects.add("sequence", item, shown, f"no ingested object '{e.object_id}' for this sequence")
             continue
         try:
-            seq, frame = _grasp(_read_one(e, root, limits), convention, hand, lift_threshold)
+            seq, frame = _grasp(_read_one(e, root, limits), convention, hand, rest_wrist, lift_threshold)
         except graspxl.SequenceError as exc:
             rejects.add("sequence", item, shown, str(exc))
             continue
@@ -291,7 +292,7 @@ def read_sequences(root: Path, objects: dict[str, ObjectRef], convention: str, h
                         "once the fingers have closed")
             continue
         ref = objects[e.object_id]
-        row = _grasp_row(seq_id, e, seq, frame, ref.split, hand.rest_joints()[0], ref.radius)
+        row = _grasp_row(seq_id, e, seq, frame, ref.split, rest_wrist, ref.radius)
         out.grasp_rows.append({**row, **_contact(layer, hand, row, surfaces.get(e.object_id, ref.mesh))})
     return out
 
@@ -308,7 +309,7 @@ def _check_contact(root: Path, hand: HandAsset, convention: str, rows: list[dict
                     "are within %.0f mm) under ingest.graspxl_convention=%s and hand %s: check both (auto picks the "
                     "convention by this measure)", len(tips), 1000 * np.median(tips), 1000 * contact.PLAUSIBLE_TIP_M,
                     convention, hand.name)
-    elif hand.name == OPEN_HAND and not (Path(root) / graspxl.EMBEDDED_MARKER).is_file():
+    elif hand.name == OPEN_ASSET_NAME and not (Path(root) / graspxl.EMBEDDED_MARKER).is_file():
         log.warning("GraspXL sequences applied to the open hand asset, which is not MANO: at the grasp frames of %d "
                     "grasps its fingertips lie a median %.1f mm from the surface and it reaches a median %s into the "
                     "object; set hand.model to MANO_RIGHT.pkl for the hand they were made with", len(tips),

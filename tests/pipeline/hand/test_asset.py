@@ -15,7 +15,7 @@ def _areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 
 def test_the_sealed_hand_is_closed_and_outward_in_rest_and_grasp_poses(open_hand):
-    sealed = open_hand.sealed_faces()
+    sealed = open_hand.sealed_faces
     assert np.array_equal(sealed[:len(open_hand.faces)], open_hand.faces) and len(sealed) == len(open_hand.faces) + 14
     poses = anatomy.sample_synergy_poses(anatomy.joint_frames(open_hand.rest_joints()), 4, RENDER_POSE_SEED)
     layer = HandLayer(open_hand, flat_hand_mean=True)

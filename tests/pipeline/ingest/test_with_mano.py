@@ -38,8 +38,8 @@ def test_graspxl_fingertips_touch_the_object_with_mano(graspxl_example, mano):
 
 
 def test_the_sealed_mano_hand_is_closed(mano):
-    mesh = trimesh.Trimesh(mano.v_template, mano.sealed_faces(), process=False)
-    assert len(mano.sealed_faces()) == len(mano.faces) + 14  # one 16-vertex wrist loop, as the open asset's
+    mesh = trimesh.Trimesh(mano.v_template, mano.sealed_faces, process=False)
+    assert len(mano.sealed_faces) == len(mano.faces) + 14  # one 16-vertex wrist loop, as the open asset's
     assert mesh.is_watertight and mesh.is_winding_consistent and mesh.volume > 0
 
 

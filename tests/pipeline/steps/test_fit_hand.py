@@ -28,7 +28,7 @@ def test_the_hand_model_learns_the_held_out_pose(rendered, open_hand):
     assert set(scores.column("pose_id").to_pylist()) == held_out and scores.num_rows == 3
     gain = np.mean(scores.column("psnr").to_pylist()) - np.mean(before.column("psnr").to_pylist())
     assert gain > 3 and len(pairs) == 3
-    assert model.face_index.max() < len(open_hand.sealed_faces()) and len(model.face_index) == len(model)
+    assert model.face_index.max() < len(open_hand.sealed_faces) and len(model.face_index) == len(model)
 
 
 def test_grasp_views_are_re_rendered_from_the_models(rendered, open_hand):
