@@ -63,13 +63,17 @@ def to_splats(model: Gaussians, asset: HandAsset) -> Splats:
     return splats
 
 
+REST_TOLERANCE_M = 1e-5  # a stored rest-pose mean this far from where its local parameters put it: another asset
+
+
 def from_splats(splats: Splats, asset: HandAsset, source: str = "PLY") -> Gaussians:
-    """The bound model of a hand PLY; PlyError when it lacks the binding or was bound to another asset."""
+    """The bound model of a hand PLY; PlyError when it lacks the binding or was bound to another asset (by the
+    header's checksum, or, where a tool dropped the header comments, by its rest-pose means)."""
     missing = [n for n in ("face_index", *LOCAL) if n not in splats.extras]
     if missing:
         raise PlyError(f"{source}: not a bound hand model, missing properties {missing}")
     bound_to = splats.comments.get("hand_asset_sha256")
-    if bound_to != asset.checksum():
+    if bound_to is not None and bound_to != asset.checksum():
         raise PlyError(f"{source}: bound to hand asset {bound_to}, not to {asset.name} ({asset.checksum()})")
     face_index = torch.as_tensor(splats.extras["face_index"].astype(np.int64))
     faces = len(asset.sealed_faces)
@@ -77,5 +81,18 @@ def from_splats(splats: Splats, asset: HandAsset, source: str = "PLY") -> Gaussi
         raise PlyError(f"{source}: face index outside the asset's {faces} faces (wrist cap included)")
     local = torch.as_tensor(np.stack([splats.extras[n] for n in LOCAL], 1).astype(np.float32))
     sh = torch.as_tensor(splats.sh)
-    return Gaussians(face_index=face_index, means=local[:, :3], quats=local[:, 3:7], log_scales=local[:, 7:],
-                     opacity_logits=torch.as_tensor(splats.opacity_logits), sh0=sh[:, :1], shN=sh[:, 1:])
+    model = Gaussians(face_index=face_index, means=local[:, :3], quats=local[:, 3:7], log_scales=local[:, 7:],
+                      opacity_logits=torch.as_tensor(splats.opacity_logits), sh0=sh[:, :1], shN=sh[:, 1:])
+    off = rest_offset(model, asset, torch.as_tensor(splats.means))
+    if off > REST_TOLERANCE_M:
+        raise PlyError(f"{source}: its Gaussians lie up to {off * 1000:.3g} mm from where their face binding puts "
+                       f"them on {asset.name} ({asset.checksum()}): bound to another hand asset")
+    return model
+
+
+def rest_offset(model: Gaussians, asset: HandAsset, means: Tensor) -> float:  # means: [N, 3] stored rest-pose
+    """The largest distance (m) between stored rest-pose means and those model's binding gives on asset's mesh."""
+    with torch.no_grad():
+        posed, _, _ = pose_gaussians(face_frames(rest_vertices(asset), faces_of(asset)), model.face_index,
+                                     model.means, model.quats, model.log_scales)
+    return float((posed[0] - means).norm(dim=-1).max()) if len(means) else 0.0

@@ -1,4 +1,10 @@
+import shutil
+import subprocess
+from pathlib import Path
+
 import numpy as np
+import plyfile
+import pytest
 import torch
 
 from pipeline.core.rotations import quat_to_rotmat
@@ -58,3 +64,56 @@ def test_hand_ply_keeps_the_binding_and_checks_the_asset(open_hand, tmp_path):
     else:
         raise AssertionError("a PLY bound to another asset was accepted")
     assert np.isfinite(splats.means).all()
+
+
+def _rewrite_without_comments(src, dst, shift_x: float = 0.0) -> None:
+    """The PLY as a third-party tool writes it back: plyfile, header comments dropped, properties kept."""
+    data = plyfile.PlyData.read(str(src))
+    vertex = data["vertex"].data.copy()
+    vertex["x"] += np.float32(shift_x)
+    plyfile.PlyData([plyfile.PlyElement.describe(vertex, "vertex")], text=False, comments=[],
+                    obj_info=[]).write(str(dst))
+
+
+def test_a_hand_ply_whose_comments_a_tool_dropped_still_loads_with_its_binding(open_hand, tmp_path):
+    model = bind_to_faces(open_hand, per_face=1, sh_degree=1)
+    write_ply(to_splats(model, open_hand), tmp_path / "hand.ply")
+    _rewrite_without_comments(tmp_path / "hand.ply", tmp_path / "tool.ply")
+    splats = read_ply(tmp_path / "tool.ply")
+    assert "hand_asset_sha256" not in splats.comments
+    back = from_splats(splats, open_hand, "tool.ply")
+    assert torch.equal(back.face_index, model.face_index)
+    for name, value in model.named_parameters():
+        torch.testing.assert_close(getattr(back, name), value, atol=0, rtol=0)
+
+
+def test_without_its_checksum_a_hand_ply_of_another_asset_is_refused_by_its_geometry(open_hand, tmp_path):
+    write_ply(to_splats(bind_to_faces(open_hand, per_face=1, sh_degree=0), open_hand), tmp_path / "hand.ply")
+    _rewrite_without_comments(tmp_path / "hand.ply", tmp_path / "moved.ply", shift_x=1e-3)
+    with pytest.raises(PlyError, match=r"moved\.ply: its Gaussians lie up to 1 mm from where their face binding"):
+        from_splats(read_ply(tmp_path / "moved.ply"), open_hand, "moved.ply")
+
+
+SPLAT_TRANSFORM = "@playcanvas/splat-transform@2.7.1"
+
+
+@pytest.fixture(scope="module")
+def splat_transform(tmp_path_factory) -> Path:
+    """PlayCanvas splat-transform from npm (a tool 3DGS users convert with), installed for the test."""
+    if shutil.which("npm") is None:
+        pytest.skip("npm is not installed: the splat-transform round trip needs Node.js")
+    folder = tmp_path_factory.mktemp("npm")
+    subprocess.run(["npm", "install", "--silent", "--no-audit", "--no-fund", "--prefix", str(folder),
+                    SPLAT_TRANSFORM], check=True, timeout=300, capture_output=True)
+    return folder / "node_modules" / ".bin" / "splat-transform"
+
+
+def test_a_hand_ply_converted_by_splat_transform_loads_with_its_binding(open_hand, tmp_path, splat_transform):
+    model = bind_to_faces(open_hand, per_face=1, sh_degree=1)
+    write_ply(to_splats(model, open_hand), tmp_path / "hand.ply")
+    subprocess.run([str(splat_transform), "-w", str(tmp_path / "hand.ply"), str(tmp_path / "converted.ply")],
+                   check=True, timeout=120, capture_output=True)
+    back = from_splats(read_ply(tmp_path / "converted.ply"), open_hand, "converted.ply")
+    assert torch.equal(back.face_index, model.face_index)
+    for name, value in model.named_parameters():
+        torch.testing.assert_close(getattr(back, name), value, atol=0, rtol=0)
