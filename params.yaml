@@ -176,7 +176,8 @@ compare:
   trials_file: data/trials/trials.parquet
   reference: full               # the variant each other one is compared with, paired over seeds
   resamples: 2000               # object-cluster bootstrap resamples of the model-minus-baseline intervals
-  out_file: metrics/table1.json # Table I with intervals, tests and one sentence per comparison (dvc metrics show)
+  out_file: metrics/table1.json # Table I with intervals, tests and one sentence per comparison
+  rows_dir: metrics/table       # Table I as one <method>.json per row, the same keys in each: dvc metrics show
 report:
   out_file: data/report/index.html  # one self-contained page: images embedded, plots as inline SVG
   snapshots: 4                  # MuJoCo trial snapshots (per hand: a ground-truth success, a model failure)

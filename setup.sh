@@ -58,8 +58,6 @@ install_system_packages
 make_venv
 export PATH="$PWD/.venv/bin:$PATH" VIRTUAL_ENV="$PWD/.venv"
 export DVC_NO_ANALYTICS=1
-# `dvc plots show` renders with this template (.dvc/config): Vega inline, nothing loaded from the network.
-python -c 'from pipeline.report.charts import write_dvc_plots_template as w; w(".dvc/plots_template.html")'
 
 case "${1:-}" in
   repro) dvc repro && echo "setup: the report is at $PWD/$(report_path)" ;;

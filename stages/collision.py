@@ -6,7 +6,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.settings import pick
 from pipeline.sim.collision import CACHE_FOLDER, DecompositionSettings
 from pipeline.steps.collision import decompose_objects, own_names
@@ -20,7 +20,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         objects = tables.read_table(section.tables_dir / "objects.parquet")
     except FileNotFoundError as exc:
-        raise SystemExit(f"collision failed: missing input {exc} (run the ingest stage first)") from None
+        raise failure("collision", exc) from None
     cache = params["synthesize"].report_dir / CACHE_FOLDER  # the synthesiser's check's decompositions
     try:
         names = own_names(section.out_dir, objects.column("object_id").to_pylist())
@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> None:
             tables.write_table(collision, out / "collision.parquet")
             tables.write_table(rejects, out / "rejects.parquet")
     except ValueError as exc:
-        raise SystemExit(f"collision failed: {exc}") from None
+        raise failure("collision", exc) from None
     methods = collision.column("method").to_pylist()
     log.info("collision: %d objects (%s), %d rejects -> %s", collision.num_rows,
              ", ".join(f"{m} {methods.count(m)}" for m in ("hull", "coacd", "hull_fallback")), rejects.num_rows,
@@ -39,4 +39,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "collision")

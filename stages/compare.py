@@ -9,9 +9,9 @@ import json
 import logging
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.model.splits import training_object_count
-from pipeline.steps.compare import learning_curves, table1
+from pipeline.steps.compare import learning_curves, table1, table_rows
 
 log = logging.getLogger("grasplat.compare")
 
@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> None:
         trials = tables.read_table(section.trials_file).to_pylist()
         grasps = tables.read_table(params["train"].tables_dir / "grasps.parquet")
     except FileNotFoundError as exc:
-        raise SystemExit(f"compare failed: missing input {exc} (run dvc repro evaluate simulate first)") from None
+        raise failure("compare", exc) from None
     counts = {v: training_object_count(grasps, params["train"].zeroshot_family, c.train_objects)
               for v, c in variants.items()}
     every = {v: rows for v, rows in predictions.items() if not variants[v].train_objects}
@@ -35,9 +35,14 @@ def main(argv: list[str] | None = None) -> None:
     configs = {v: dataclasses.replace(c, train_objects=0) for v, c in variants.items()}
     result["learning_curves"] = learning_curves(predictions, configs, counts, section.resamples)
     atomic.write_text(section.out_file, json.dumps(result, indent=2, sort_keys=True) + "\n")
+    rows = table_rows(result, every, params["simulate"].baselines_from)
+    stale = {p.name for p in section.rows_dir.glob("*.json")} if section.rows_dir.is_dir() else set()
+    with atomic.output_set(section.rows_dir, stale | {f"{name}.json" for name in rows}) as staging:
+        for name, row in rows.items():
+            atomic.write_text(staging / f"{name}.json", json.dumps(row, indent=2) + "\n")
     for line in result["sentences"]:
         log.info("%s", line)
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "compare")

@@ -7,7 +7,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.hand import HandAssetError, load_hand
 from pipeline.steps.evaluate import evaluate_variant
 
@@ -21,7 +21,7 @@ def main(argv: list[str] | None = None) -> None:
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         table, metrics = evaluate_variant(asset, params["train"], section.variant, Path.cwd())
     except (FileNotFoundError, ValueError, HandAssetError) as exc:
-        raise SystemExit(f"evaluate failed: {exc}") from None
+        raise failure("evaluate", exc) from None
     tables.write_table(table, section.predictions_dir / f"{section.variant}.parquet")
     atomic.write_text(section.metrics_dir / f"{section.variant}.json",
                       json.dumps(metrics, indent=2, sort_keys=True) + "\n")
@@ -32,4 +32,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "evaluate")

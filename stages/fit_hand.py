@@ -6,7 +6,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.settings import pick
 from pipeline.hand import HandAssetError, load_hand
 from pipeline.handsplat.fit import HandFitSettings
@@ -28,12 +28,12 @@ def main(argv: list[str] | None = None) -> None:
         grasps = tables.read_table(section.tables_dir / "grasps.parquet")
         splats = tables.read_table(section.splats_dir / "splats.parquet")
     except (FileNotFoundError, HandAssetError) as exc:
-        raise SystemExit(f"fit_hand failed: missing input {exc} (run the stages before it first)") from None
+        raise failure("fit_hand", exc) from None
     try:
         atomic.check_own_folder(section.out_dir, OUTPUTS)
         model, scores, pairs = fit_hand_views(asset, views, poses, pick(HandFitSettings, section), Path.cwd())
     except ValueError as exc:
-        raise SystemExit(f"fit_hand failed: {exc}") from None
+        raise failure("fit_hand", exc) from None
     check, check_pairs = grasp_check(asset, model, grasps, views, splats, Path.cwd(), section.backend)
     with atomic.output_set(section.out_dir, OUTPUTS) as out:
         write_ply(to_splats(model, asset), out / "hand.ply")
@@ -47,4 +47,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "fit_hand")

@@ -6,7 +6,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.settings import pick
 from pipeline.core.shards import selection
 from pipeline.splat.objects import ObjectFitSettings
@@ -24,11 +24,11 @@ def main(argv: list[str] | None = None) -> None:
         objects = tables.read_table(section.tables_dir / "objects.parquet")
         views = tables.read_table(section.renders_dir / "views.parquet")
         only = selection(objects.column("object_id").to_pylist(), section.only, section.shard,
-                         params["shards"].count)
+                         params["shards"].count, "fit_objects.only")
     except FileNotFoundError as exc:
-        raise SystemExit(f"fit_objects failed: missing input {exc} (run the ingest and render stages first)") from None
+        raise failure("fit_objects", exc) from None
     except ValueError as exc:
-        raise SystemExit(f"fit_objects failed: {exc}") from None
+        raise failure("fit_objects", exc) from None
     with atomic.output_set(section.out_dir, OUTPUTS) as staging:
         splats, rejects = fit_objects(objects, views, pick(ObjectFitSettings, section), staging, Path.cwd(),
                                       only=only, workers=section.workers, splits=tuple(section.splits),
@@ -41,4 +41,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "fit_objects")

@@ -7,7 +7,7 @@ from collections import Counter
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.settings import pick
 from pipeline.hand import HandAssetError, load_hand
 from pipeline.ingest.inputs import InputLimits
@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> None:
                         section.lift_threshold_m, section.test_fraction, Path.cwd(), section.val_fraction,
                         pick(InputLimits, section))
     except (FileNotFoundError, ValueError, HandAssetError) as exc:
-        raise SystemExit(f"ingest failed: {exc}") from None
+        raise failure("ingest", exc) from None
     with atomic.output_set(section.out_dir, OUTPUTS) as out:
         for name in OUTPUTS:
             tables.write_table(getattr(result, name.removesuffix(".parquet")), out / name)
@@ -40,4 +40,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "ingest")

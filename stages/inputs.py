@@ -6,7 +6,7 @@ import json
 import logging
 
 from pipeline.core import atomic
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import run, stage_params
 from pipeline.steps.inputs import input_manifest, summary
 
 log = logging.getLogger("grasplat.inputs")
@@ -24,4 +24,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "inputs")

@@ -6,7 +6,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.settings import pick
 from pipeline.core.shards import selection
 from pipeline.hand import HandAssetError, load_hand
@@ -26,9 +26,9 @@ def main(argv: list[str] | None = None) -> None:
         inputs = {name: tables.read_table(section.tables_dir / f"{name}.parquet")
                   for name in ("objects", "grasps", "sequences")}
         only = selection(inputs["objects"].column("object_id").to_pylist(), section.only, section.shard,
-                         params["shards"].count)
+                         params["shards"].count, "render.only")
     except (FileNotFoundError, HandAssetError, ValueError) as exc:
-        raise SystemExit(f"render failed: {exc}") from None
+        raise failure("render", exc) from None
     with atomic.output_set(out, OUTPUTS) as staging:
         views, poses, rejects = render_dataset(inputs["objects"], inputs["grasps"], inputs["sequences"], hand,
                                                pick(RenderSettings, section), staging, Path.cwd(), only=only,
@@ -41,4 +41,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "render")

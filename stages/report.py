@@ -3,12 +3,13 @@ next to the paper's, simulation outcomes); prints where it is."""
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
 from pathlib import Path
 
 from pipeline.core import atomic
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.settings import pick
 from pipeline.hand import load_hand
 from pipeline.report.inputs import load_run
@@ -29,9 +30,10 @@ def main(argv: list[str] | None = None) -> None:
             "hand": params["fit_hand"].out_dir, "collision": params["collision"].out_dir,
             "predictions": params["evaluate"].predictions_dir, "trials": sim.out_dir}
     run = load_run(dirs, list(params["variants"]), params["evaluate"].metrics_dir, sim.metrics_file,
-                   params["train"].live_dir, params["compare"].out_file)
+                   params["train"].live_dir, params["compare"].out_file, params["train"].zeroshot_family)
     if not run.objects:
-        raise SystemExit(f"report failed: no objects table in {dirs['tables']} (run the pipeline first)")
+        missing = FileNotFoundError(errno.ENOENT, "no objects table", str(dirs["tables"] / "objects.parquet"))
+        raise failure("report", missing)
     sheet_dirs = [dirs["splats"], *sorted((params["shards"].dir / "fit_objects").glob("shard-*"))]
     hand = load_hand(params["hand"].model, cache=params["hand"].cache_npz)
     study = Path(section.study_table1) if section.study_table1 else None
@@ -45,4 +47,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "report")

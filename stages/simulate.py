@@ -10,7 +10,7 @@ from pathlib import Path
 import pyarrow as pa
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.settings import pick
 from pipeline.hand import HandAssetError, load_hand
 from pipeline.sim.runner import from_predictions, ground_truth
@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         atomic.check_own_folder(section.out_dir, OUTPUTS)
     except ValueError as exc:
-        raise SystemExit(f"simulate failed: {exc}") from None
+        raise failure("simulate", exc) from None
     try:
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         objects = tables.read_table(section.tables_dir / "objects.parquet")
@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> None:
         collision = tables.read_table(section.collision_dir / "collision.parquet")
         predictions = {v: tables.read_table(section.predictions_dir / f"{v}.parquet") for v in tried}
     except (FileNotFoundError, HandAssetError) as exc:
-        raise SystemExit(f"simulate failed: missing input {exc} (run the stages before it first)") from None
+        raise failure("simulate", exc) from None
     evaluated = {r["grasp_id"]: r["split"] for t in predictions.values() for r in t.select(["grasp_id", "split"])
                  .to_pylist()}
     tests = ground_truth(grasps, evaluated)
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         scenes = saved_scenes(section.save_mjcf, tests, objects, collision, asset, physics, protocol, base)
     except ValueError as exc:
-        raise SystemExit(f"simulate failed: {exc}") from None
+        raise failure("simulate", exc) from None
     trials = simulate(objects, collision, tests, asset, physics, protocol, base, tuple(section.hands),
                       workers=section.workers)
     write_trials(section.out_dir, trials, scenes)
@@ -80,4 +80,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "simulate")

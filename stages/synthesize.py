@@ -6,7 +6,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import tables
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.rejects import Rejects
 from pipeline.core.settings import pick
 from pipeline.grasp.optimize import GraspModel, GraspSettings
@@ -34,7 +34,7 @@ def main(argv: list[str] | None = None) -> None:
             write_catalog(synth.out_dir, synth.num_objects, synth.seed, synth.texture_size,
                           families=tuple(synth.families))
     except (FileExistsError, FileNotFoundError, ValueError, HandAssetError) as exc:
-        raise SystemExit(f"synthesize failed: {exc}") from None
+        raise failure("synthesize", exc) from None
     settings = pick(SynthSettings, synth, grasp=pick(GraspSettings, synth))
     check = synth.simulated_check
     validator = TrialCheck(hand, rule=check, cache=synth.report_dir / CACHE_FOLDER) if check != "none" else None
@@ -52,4 +52,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "synthesize")

@@ -8,7 +8,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic
-from pipeline.core.cli import stage_params
+from pipeline.core.cli import failure, run, stage_params
 from pipeline.hand import HandAssetError, load_hand
 from pipeline.model.train import save_torch
 from pipeline.steps.train import Trained, train_variant
@@ -20,8 +20,8 @@ def main(argv: list[str] | None = None) -> None:
     params = stage_params("train", __doc__, argv, shared=("hand", "variants"))
     section, hand_params, variants = params["train"], params["hand"], params["variants"]
     if section.variant not in variants:
-        raise SystemExit(f"train failed: no variant {section.variant!r} in params.yaml (variants: "
-                         f"{', '.join(variants)})")
+        raise SystemExit(f"train failed: train.variant {section.variant!r} is not one of params.yaml's variants "
+                         f"({', '.join(variants)})")
     def write(seed: int, trained: Trained) -> None:
         out = section.models_dir / section.variant / f"seed-{seed}"
         save_torch(out / "model.pt", trained.state)
@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> None:
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         train_variant(asset, section, section.variant, variants[section.variant], Path.cwd(), write)
     except (FileNotFoundError, ValueError, HandAssetError) as exc:
-        raise SystemExit(f"train failed: {exc}") from None
+        raise failure("train", exc) from None
 
 if __name__ == "__main__":
-    main()
+    run(main, "train")

@@ -42,7 +42,19 @@ stages:
     - ../pipeline/sim
     params:
     - hand
-    - synthesize
+    - synthesize.out_dir
+    - synthesize.report_dir
+    - synthesize.num_objects
+    - synthesize.families
+    - synthesize.seed
+    - synthesize.texture_size
+    - synthesize.mesh_root
+    - synthesize.mesh_units
+    - synthesize.attempts
+    - synthesize.retries
+    - synthesize.min_grasps
+    - synthesize.steps
+    - synthesize.simulated_check
     outs:
     - ${synthesize.out_dir}
     - ${synthesize.report_dir}
@@ -84,7 +96,19 @@ stages:
       - ${synthesize.out_dir}
       params:
       - hand
-      - render
+      - render.tables_dir
+      - render.out_dir
+      - render.size
+      - render.fov_deg
+      - render.supersample
+      - render.object_views
+      - render.heldout_every
+      - render.grasp_views
+      - render.input_views
+      - render.hand_poses
+      - render.hand_views
+      - render.only
+      - render.shard
       - shards.ids
       outs:
       - ${shards.dir}/render/shard-${item}
@@ -113,14 +137,22 @@ stages:
       - ../pipeline/core
       - ../pipeline/steps/__init__.py
       - ../pipeline/steps/fit_objects.py
-      - ../pipeline/model/__init__.py
-      - ../pipeline/model/splits.py
       - ../pipeline/splat
       - ${ingest.out_dir}
       - ${render.out_dir}
       - ${shards.dir}/render
       params:
-      - fit_objects
+      - fit_objects.tables_dir
+      - fit_objects.renders_dir
+      - fit_objects.out_dir
+      - fit_objects.gaussians
+      - fit_objects.sh_degree
+      - fit_objects.iterations
+      - fit_objects.backend
+      - fit_objects.seed
+      - fit_objects.only
+      - fit_objects.splits
+      - fit_objects.shard
       - shards.ids
       - train.zeroshot_family
       outs:
@@ -175,7 +207,12 @@ stages:
     - ${ingest.out_dir}
     - ${synthesize.report_dir}
     params:
-    - collision
+    - collision.tables_dir
+    - collision.out_dir
+    - collision.convex_ratio
+    - collision.threshold
+    - collision.max_parts
+    - collision.seed
     outs:
     - ${collision.out_dir}
   train:
@@ -205,7 +242,6 @@ stages:
       - variants.${key}
       outs:
       - ${train.models_dir}/${key}
-      metrics:
       - ${train.live_dir}/${key}/metrics.json:
           cache: false
       plots:
@@ -238,7 +274,6 @@ stages:
       - evaluate
       outs:
       - ${evaluate.predictions_dir}/${key}.parquet
-      metrics:
       - ${evaluate.metrics_dir}/${key}.json:
           cache: false
   simulate:
@@ -261,11 +296,37 @@ stages:
     - ${evaluate.predictions_dir}
     params:
     - hand
-    - simulate
+    - simulate.tables_dir
+    - simulate.renders_dir
+    - simulate.predictions_dir
+    - simulate.collision_dir
+    - simulate.out_dir
+    - simulate.metrics_file
+    - simulate.baselines_from
+    - simulate.variants
+    - simulate.hands
+    - simulate.save_mjcf
+    - simulate.timestep
+    - simulate.solver
+    - simulate.cone
+    - simulate.friction
+    - simulate.torsional_friction
+    - simulate.condim
+    - simulate.impratio
+    - simulate.contact_timeconst
+    - simulate.density
+    - simulate.finger_kp
+    - simulate.open_angle
+    - simulate.squeeze
+    - simulate.hold_time
+    - simulate.hold_force_g
+    - simulate.max_penetration_m
+    - simulate.min_fingers
+    - simulate.max_displacement_m
+    - simulate.max_rotation_deg
     - variants
     outs:
     - ${simulate.out_dir}
-    metrics:
     - ${simulate.metrics_file}:
         cache: false
   compare:
@@ -287,8 +348,11 @@ stages:
     - variants
     - simulate.baselines_from
     - train.zeroshot_family
-    metrics:
+    outs:
     - ${compare.out_file}:
+        cache: false
+    metrics:
+    - ${compare.rows_dir}:
         cache: false
   report:
     cmd: PYTHONPATH=.. python -m stages.report

@@ -275,6 +275,7 @@ compare:
   reference: full
   resamples: 2000
   out_file: metrics/table1.json
+  rows_dir: metrics/table
 report:
   out_file: data/report/index.html
   snapshots: 4

@@ -47,3 +47,4 @@ def test_readme_python_examples_run(table_dir, monkeypatch):
     assert len(scopes) == 2
     assert scopes[0]["out"].vertices.shape == (2, 778, 3)
     assert len(scopes[1]["grasps"]) == 28
+

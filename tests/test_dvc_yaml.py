@@ -111,3 +111,31 @@ def test_no_stage_before_train_reruns_when_the_training_data_loader_changes():
 def test_dvc_yaml_lists_each_package_once_per_stage():
     lines = sum(len(_code_deps(name)) for name in stage_modules() if name != "inputs")  # inputs came after
     assert lines <= 124, f"{lines} code-dep lines in dvc.yaml (at most half of the 249 before pipeline/core)"
+
+
+NOT_OUTPUTS = {"workers"}  # keys that say how work runs, not what it writes: no stage's DVC params
+
+
+def _stage_params() -> dict[str, list[str]]:
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    return {name: body.get("do", body).get("params", []) for name, body in stages.items()}
+
+
+def test_changing_how_many_workers_run_reruns_no_stage():
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    for stage, listed in _stage_params().items():
+        for entry in listed:
+            section, _, key = entry.partition(".")
+            assert key not in NOT_OUTPUTS, (stage, entry)
+            assert key or not NOT_OUTPUTS & set(params.get(section) or {}), (
+                f"{stage} depends on the whole {section} section, {sorted(NOT_OUTPUTS)} included: list its keys")
+
+
+def test_each_stage_depends_on_every_key_of_its_own_section_that_changes_outputs():
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    for stage, listed in _stage_params().items():
+        section = stage_modules()[stage].split(".")[-1]
+        if section == "shards" or section in listed:
+            continue
+        expected = {f"{section}.{k}" for k in params[section] if k not in NOT_OUTPUTS}
+        assert expected <= set(listed), (stage, sorted(expected - set(listed)))

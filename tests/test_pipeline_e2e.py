@@ -8,12 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import datasets
 import pyarrow.parquet as pq
 import pytest
 import yaml
 
 from pipeline.model.splits import first_objects
-from pipeline.report.charts import write_dvc_plots_template
 from tests.conftest import ROOT
 from tests.pipeline.report.test_page import external_loads
 
@@ -125,11 +125,17 @@ def _check_report(path: Path, objects: int, predictions: bool) -> None:
 
 
 def _check_plots_and_metrics(root: Path, dvc: list[str]) -> None:
-    write_dvc_plots_template(root / ".dvc/plots_template.html")  # what setup.sh does
+    assert (root / ".dvc/plots_template.html").is_file()  # committed: a clone shows plots without setup.sh
     _run(dvc + ["plots", "show", "-o", "plots_out"], root)
     page = (root / "plots_out/index.html").read_text()
     markup = re.sub(r"<script[^>]*>.*?</script>", "", page, flags=re.S)
     assert "vegaEmbed(" in page and "<script src" not in page and external_loads(markup) == []
+    images = datasets.load_dataset(str(root / "data"), "images", split="train")  # data/README.md's card
+    assert isinstance(images.features["image"], datasets.Image) and images[0]["image"].size == (32, 32)
+    assert len(datasets.load_dataset(str(root / "data"), "grasps", split="train")) == pq.read_metadata(
+        root / "data/tables/grasps.parquet").num_rows
     shown = _run(dvc + ["metrics", "show"], root)
-    for name in ("metrics/full.json", "metrics/simulate.json", "metrics/table1.json", "dvclive/full/metrics.json"):
-        assert name in shown
+    lines = shown.strip().splitlines()  # Table I: a header, then one row per method
+    assert [line.split()[0] for line in lines] == ["Path"] + [f"metrics/table/{name}.json" for name in (
+        "full", "ground_truth", "mean", "no_photometric", "retrieval", "schedule_only")], shown
+    assert lines[0].split()[1:4] == ["contact_mano_capsule", "contact_softhand", "hold_mano_capsule"], lines[0]

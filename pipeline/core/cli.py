@@ -4,20 +4,42 @@ from __future__ import annotations
 
 import argparse
 import logging
+import time
+from collections.abc import Callable
+from pathlib import Path
 
 from pipeline.core import executor
+from pipeline.core.config import MAPPINGS, SECTIONS
 from pipeline.core.params import ParamsError, load_sections, load_settings
+from pipeline.core.params_help import section_help
+from pipeline.core.producers import producer_of
+from pipeline.core.progress import clock, configure_logging
 from pipeline.core.settings import typed
+
+
+def keys_help(name: str, shared: tuple[str, ...], path: Path) -> str:
+    """--help's list of the keys of section name (type, value in params.yaml, comment) and the other sections read."""
+    usage = f"Override any key as {name}.<key>=<value> (YAML values; lists with brackets: key=[a, b])."
+    others = [s for s in shared if s != name]
+    also = f"It also reads params.yaml's sections {', '.join(others)}." if others else ""
+    if name not in SECTIONS or name in MAPPINGS:
+        return "\n\n".join(p for p in (usage, also) if p)
+    try:
+        keys = section_help(name, SECTIONS[name], path)
+    except (OSError, ValueError) as exc:
+        keys = f"(the keys' values and notes come from {path}, which could not be read here: {exc})"
+    return "\n\n".join(p for p in (usage, keys, also) if p)
 
 
 def stage_params(name: str, doc: str, argv: list[str] | None, shared: tuple[str, ...] = ()) -> dict:
     """Parse `key=value` overrides for stage name; returns its typed params section (and the shared ones) by name,
     or exits with status 2 and one line naming the bad key or value."""
     parser = argparse.ArgumentParser(prog=f"python -m stages.{name}", description=doc,
-                                     epilog=f"Overrides use params.yaml's dotted keys, e.g. {name}.<key>=<value>.")
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog=keys_help(name, shared, Path("params.yaml")))
     parser.add_argument("overrides", nargs="*", metavar="key=value")
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    configure_logging()
     try:
         params = load_settings((name, *shared), args.overrides)
         executor.configure(_compute(args.overrides))
@@ -33,3 +55,19 @@ def _compute(overrides: list[str]) -> executor.Compute:
     except ParamsError:
         return executor.Compute()
     return typed(executor.Compute, values, "compute")
+
+
+def failure(stage: str, exc: BaseException) -> SystemExit:
+    """The one-line exit of stage after exc; a missing input names the stage that makes it."""
+    if isinstance(exc, FileNotFoundError) and exc.filename:
+        maker = producer_of(exc.filename)
+        how = f": make it with `dvc repro {maker}`" if maker else ""
+        return SystemExit(f"{stage} failed: {exc.filename} does not exist{how}")
+    return SystemExit(f"{stage} failed: {exc}")
+
+
+def run(main: Callable[[], None], stage: str) -> None:
+    """A stage's main, then the line that closes its log: its wall time."""
+    start = time.monotonic()
+    main()
+    logging.getLogger(f"grasplat.{stage}").info("%s finished in %s", stage, clock(time.monotonic() - start))

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 from pipeline.core.executor import Compute
-from pipeline.core.settings import Range
+from pipeline.core.settings import NonEmpty, Range
 
 Backend = Literal["auto", "gsplat", "cpu", "reference"]  # the 3DGS rasteriser (pipeline.splat.render)
 Units = Literal["auto", "m", "cm", "mm"]
@@ -53,7 +53,7 @@ class Synthesize:
     out_dir: Path
     report_dir: Path
     num_objects: Index
-    families: list[str]
+    families: Annotated[list[str], NonEmpty()]
     seed: int
     texture_size: Annotated[int, Range(4, 8192)]
     mesh_root: str
@@ -113,7 +113,7 @@ class FitObjects:
     backend: Backend
     seed: int
     only: list[str]
-    splits: list[SplitName]
+    splits: Annotated[list[SplitName], NonEmpty()]
     shard: Index
     workers: Count
 
@@ -150,11 +150,7 @@ class Variant:
     input_size: Pixels
     stride: Count
     pose_transl: bool
-    train_objects: int
-
-    def __post_init__(self) -> None:
-        if self.train_objects < 0:
-            raise ValueError(f"train_objects must be 0 (every training object) or a count, not {self.train_objects}")
+    train_objects: Index  # 0: every training object
 
 
 @dataclass(frozen=True)
@@ -169,7 +165,7 @@ class Train:
     dinov2_checkpoint: str
     dvt_checkpoint: str
     zeroshot_family: str
-    seeds: list[int]
+    seeds: Annotated[list[int], NonEmpty()]
     head_width: Count
     head_layers: Count
     photometric_warmup: Index
@@ -207,7 +203,7 @@ class Simulate:
     metrics_file: Path
     baselines_from: str
     variants: list[str]
-    hands: list[Literal["mano_capsule", "softhand"]]
+    hands: Annotated[list[Literal["mano_capsule", "softhand"]], NonEmpty()]
     save_mjcf: list[str]
     timestep: Positive
     solver: Literal["newton", "cg", "pgs"]
@@ -237,6 +233,7 @@ class Compare:
     reference: str
     resamples: Count
     out_file: Path
+    rows_dir: Path
 
 
 @dataclass(frozen=True)

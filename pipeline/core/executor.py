@@ -11,18 +11,19 @@ storage every node mounts at the same path. Where the work uses a GPU, each task
 from __future__ import annotations
 
 import ctypes
+import logging
 import os
 import pickle
 import signal
 import sys
 import uuid
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from multiprocessing import get_context
 from typing import Any, Literal
 
-from tqdm import tqdm
+from pipeline.core.progress import Progress, configure_logging
 
 _SINGLE_THREAD = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 _PR_SET_PDEATHSIG = 1  # prctl option: the signal a process gets when its parent dies
@@ -58,9 +59,11 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-def _start_worker(initializer: Callable | None, initargs: tuple, parent: int = 0) -> None:
+def _start_worker(initializer: Callable | None, initargs: tuple, parent: int = 0,
+                  level: int = logging.INFO) -> None:
     _die_with_parent(parent)
     os.environ.update(_SINGLE_THREAD)
+    configure_logging(level)  # a worker's log lines reach the parent's stderr, as the parent's do
     if initializer is not None:
         initializer(*initargs)
 
@@ -71,24 +74,29 @@ def map_ordered(fn: Callable[[Any], Any], items: Iterable[Any], workers: int = 1
     """fn applied to every item, results in the items' order; workers > 1 uses local processes, the Ray
     backend one task per item (gpu: the work uses a GPU).
 
-    With desc, a progress bar named desc advances as results arrive.
+    With desc, progress named desc advances as results arrive (pipeline.core.progress: a bar on a terminal, log
+    lines elsewhere).
     """
     items = list(items)
-    bar = tqdm(total=len(items), desc=desc, unit="item", disable=None if desc else True)
-    with bar:
+    with Progress(len(items), desc) as progress:
         if _COMPUTE[0].uses_ray() and items:
-            return _ray_map(fn, items, workers, initializer, initargs, bar, gpu)
+            return _ray_map(fn, items, workers, initializer, initargs, progress, gpu)
         if workers <= 1 or len(items) <= 1:
             if initializer is not None:
                 initializer(*initargs)
-            return [_advance(bar, fn(item)) for item in items]
+            return [_advance(progress, fn(item)) for item in items]
+        level = logging.getLogger().getEffectiveLevel()
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_start_worker,
-                                 initargs=(initializer, initargs, os.getpid())) as pool:
-            return [_advance(bar, result) for result in pool.map(fn, items)]
+                                 initargs=(initializer, initargs, os.getpid(), level)) as pool:
+            futures = {pool.submit(fn, item): k for k, item in enumerate(items)}
+            results: list[Any] = [None] * len(items)
+            for future in as_completed(futures):
+                results[futures[future]] = _advance(progress, future.result())
+            return results
 
 
-def _advance(bar: tqdm, result: Any) -> Any:
-    bar.update(1)
+def _advance(progress: Progress, result: Any) -> Any:
+    progress.update()
     return result
 
 
@@ -105,8 +113,8 @@ def _ray_task(token: str, setup: bytes, cwd: str, fn: Callable, item: bytes) -> 
     return pickle.dumps(fn(pickle.loads(item)))
 
 
-def _ray_map(fn: Callable, items: list, workers: int, initializer: Callable | None, initargs: tuple, bar: tqdm,
-             gpu: bool) -> list:
+def _ray_map(fn: Callable, items: list, workers: int, initializer: Callable | None, initargs: tuple,
+             progress: Progress, gpu: bool) -> list:
     import ray
 
     compute = _COMPUTE[0]
@@ -121,5 +129,5 @@ def _ray_map(fn: Callable, items: list, workers: int, initializer: Callable | No
     pending = list(refs)
     while pending:
         done, pending = ray.wait(pending, num_returns=1)
-        bar.update(len(done))
+        progress.update(len(done))
     return [pickle.loads(ray.get(ref)) for ref in refs]

@@ -29,13 +29,14 @@ class ParamsError(ValueError):
 def _set_dotted(tree: dict, key: str, value: Any) -> None:
     node = tree
     parts = key.split(".")
-    for part in parts[:-1]:
+    for depth, part in enumerate(parts[:-1]):
         if not isinstance(node.get(part), dict):
-            raise ParamsError(f"unknown parameter '{key}'")
+            where = "sections" if depth == 0 else "known here"
+            raise ParamsError(f"unknown parameter '{key}' ({where}: {', '.join(sorted(node))})")
         node = node[part]
     if parts[-1] not in node:
-        known = ", ".join(sorted(node))
-        raise ParamsError(f"unknown parameter '{key}' (known here: {known})")
+        where = "sections" if len(parts) == 1 else "known here"
+        raise ParamsError(f"unknown parameter '{key}' ({where}: {', '.join(sorted(node))})")
     node[parts[-1]] = value
 
 
@@ -61,6 +62,8 @@ def load_sections(sections: tuple[str, ...], overrides: list[str], path: Path = 
     for section in sections:
         if section not in params:
             raise ParamsError(f"{path} has no '{section}' section")
+        if not isinstance(params[section], dict):
+            raise ParamsError(f"{section} must be a mapping of keys to values, not {params[section]!r}")
         out[section] = dict(params[section])
     for dotted, env in ENV_FALLBACKS.items():
         sec, key = dotted.split(".")

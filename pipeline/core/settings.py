@@ -106,6 +106,19 @@ class Range:
             raise SettingsError(f"{key} must be {self.describe()}, not {value!r}")
 
 
+@dataclass(frozen=True)
+class NonEmpty:
+    """A list that must hold at least one item, attached as Annotated[list[int], NonEmpty()]."""
+
+    def describe(self) -> str:
+        return "at least one"
+
+    def check(self, value: Any, key: str) -> None:
+        """Raise SettingsError naming key when value is empty."""
+        if not value:
+            raise SettingsError(f"{key} must name at least one item, not {value!r}")
+
+
 def coerce(value: Any, kind: Any, key: str) -> Any:
     """value as type kind (int, float, bool, str, Path, Literal, list/tuple/dict of those, a dataclass), inside
     the Range an Annotated type carries."""
@@ -113,7 +126,7 @@ def coerce(value: Any, kind: Any, key: str) -> Any:
     if origin is typing.Annotated:
         out = coerce(value, args[0], key)
         for mark in args[1:]:
-            if isinstance(mark, Range):
+            if isinstance(mark, (Range, NonEmpty)):
                 mark.check(out, key)
         return out
     if kind in _SCALARS:

@@ -3,6 +3,7 @@ moves few), and the shards' tables merged back into one."""
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 
 import pyarrow as pa
@@ -22,13 +23,14 @@ def objects_of(object_ids: list[str], index: int, count: int) -> list[str]:
     return [o for o in object_ids if shard_of(o, count) == index]
 
 
-def selection(object_ids: list[str], only: list[str], shard: int, count: int) -> list[str] | None:
+def selection(object_ids: list[str], only: list[str], shard: int, count: int, key: str = "only") -> list[str] | None:
     """The object ids a per-object stage works on: those of shard of count, within only when given; None (every
-    object) for a single shard with no only. Raises ValueError on a bad shard or on ids in only that are not objects."""
+    object) for a single shard with no only. Raises ValueError on a bad shard or on ids in only (the param key)
+    that are not objects."""
     unknown = sorted(set(only) - set(object_ids))
     if unknown:
         known = ", ".join(sorted(object_ids)[:5]) + (", ..." if len(object_ids) > 5 else "")
-        raise ValueError(f"'only' names {len(unknown)} object ids that are not in the objects table: "
+        raise ValueError(f"{key} names {len(unknown)} object ids that are not in the objects table: "
                          f"{', '.join(unknown[:5])} (known: {known or 'none'})")
     ids = objects_of([o for o in object_ids if not only or o in only], shard, count)
     return None if count == 1 and not only else ids
@@ -39,7 +41,7 @@ def shard_dirs(root: Path, count: int) -> list[Path]:
     dirs = [Path(root) / f"shard-{k}" for k in range(count)]
     missing = [d for d in dirs if not d.is_dir()]
     if missing:
-        raise FileNotFoundError(f"shard output {missing[0]} (run every shard first)")
+        raise FileNotFoundError(errno.ENOENT, "shard output missing (run every shard first)", str(missing[0]))
     return dirs
 
 

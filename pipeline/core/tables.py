@@ -6,6 +6,7 @@ axis-angle vectors (MANO's convention); vectors and matrices are fixed-size floa
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 from pathlib import Path
@@ -350,7 +351,10 @@ def table_problem(table: pa.Table) -> str | None:
 
 
 def read_table(path: Path) -> pa.Table:
-    """Read a table written by write_table; raises TableError naming the file when table_problem finds one."""
+    """Read a table written by write_table; raises FileNotFoundError (its filename set) when there is none, and
+    TableError naming the file when table_problem finds one."""
+    if not Path(path).is_file():
+        raise FileNotFoundError(errno.ENOENT, "no such table", str(path))
     table = pq.read_table(path)
     problem = table_problem(table)
     if problem:

@@ -112,7 +112,7 @@ def fit_hand(asset: HandAsset, view_rows: list[dict], poses: list[dict], s: Hand
     settings = s.fit()
     model = bind_to_faces(asset, s.per_face, s.sh_degree, settings.seed)
     _colour_init(model, train, depths, train_place)
-    fit(model, train, settings, 1.0, place=train_place, penalty=penalty(s))
+    fit(model, train, settings, 1.0, place=train_place, penalty=penalty(s), progress="hand fit")
     renders, psnr, ssim = evaluate(model, test, settings, place=test_place)
     scores = [{"view_id": r["view_id"], "pose_id": r["pose_id"], "psnr": float(p), "ssim": float(q)}
               for r, p, q in zip(test_rows, psnr, ssim, strict=True)]

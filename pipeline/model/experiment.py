@@ -13,7 +13,9 @@ import torch
 from torch import Tensor
 
 from pipeline.core import tables
+from pipeline.core.progress import track
 from pipeline.core.rotations import matrix_to_axis_angle
+from pipeline.core.sets import set_of
 from pipeline.hand import HandAsset, HandLayer
 from pipeline.hand.frames import to_camera, to_object
 from pipeline.handsplat.model import from_splats
@@ -31,7 +33,7 @@ from pipeline.model.metrics import (
     translation_error_cm,
 )
 from pipeline.model.regressor import GraspRegressor, Prediction
-from pipeline.model.splits import first_objects, set_of
+from pipeline.model.splits import first_objects
 from pipeline.splat.gaussians import Gaussians
 from pipeline.splat.ply import read_ply
 
@@ -91,7 +93,8 @@ def cached_inputs(model: GraspRegressor, images: Tensor, frozen: bool, batch: in
     for other variants and stages), else the images."""
     if not frozen:
         return images
-    compute = lambda x: torch.cat([model.backbone(x[i:i + batch]) for i in range(0, len(x), batch)])  # noqa: E731
+    compute = lambda x: torch.cat([model.backbone(x[i:i + batch])  # noqa: E731
+                                   for i in track(range(0, len(x), batch), "backbone features", unit="batch")])
     return cached_features(model.backbone, images, cache, compute)
 
 

@@ -1,19 +1,12 @@
-"""Which set an object's grasps belong to (train, val, test, zero-shot) and the nested training subsets of a
-learning curve: the rules training, evaluation and comparison share."""
+"""The training objects a variant uses and the nested training subsets of a learning curve (which set an item
+belongs to: pipeline.core.sets)."""
 
 from __future__ import annotations
 
 import pyarrow as pa
 
 from pipeline.core.ids import stable_hash
-
-
-def set_of(split: str, object_id: str, zeroshot_family: str, has_ycb: bool) -> str:
-    """The set an item of an object's split belongs to: YCB objects (split zeroshot), or without YCB the named
-    generated family, are zero-shot; the rest keep their split."""
-    family = bool(zeroshot_family) and object_id.startswith(zeroshot_family + "_")
-    zero = split == "zeroshot" or (not has_ycb and family)
-    return "zeroshot" if zero else split
+from pipeline.core.sets import set_of
 
 
 def training_object_count(grasps: pa.Table, zeroshot_family: str, train_objects: int = 0) -> int:

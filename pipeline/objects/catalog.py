@@ -7,9 +7,9 @@ import shutil
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from pipeline.core import atomic
+from pipeline.core.progress import track
 from pipeline.ingest.graspxl import EMBEDDED_MARKER
 from pipeline.objects.export import write_textured_obj
 from pipeline.objects.families import DEFAULT_FAMILIES, FAMILIES
@@ -60,7 +60,7 @@ def write_catalog(root: Path, count: int, seed: int, texture_size: int = 256, si
     ids = object_ids(count, families)
     clear_generated(root)
     paths = []
-    for object_id in tqdm(ids, desc="objects", unit="obj"):
+    for object_id in track(ids, "objects", unit="object"):
         mesh, image = generate_object(object_id, seed, texture_size)
         paths.append(write_textured_obj(root / "object_dataset" / size_class / object_id, object_id, mesh, image))
     write_marker(root, {"generator": "grasplat synthesize", "num_objects": count, "seed": seed,

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pipeline.core import tables
+from pipeline.core.sets import set_of
 
 
 @dataclass
@@ -50,15 +51,24 @@ def _json(path: Path) -> dict:
     return json.loads(Path(path).read_text()) if Path(path).is_file() else {}
 
 
+def training_sets(items: list[dict], zeroshot_family: str, has_ycb: bool) -> list[dict]:
+    """Objects' or grasps' rows with split replaced by the set training put them in (the held-out family's
+    objects, split train in the tables, are zeroshot there), so the report counts what training used."""
+    return [{**r, "split": set_of(r["split"], r["object_id"], zeroshot_family, has_ycb)} for r in items]
+
+
 def load_run(dirs: dict[str, Path], variants: list[str], metrics_dir: Path, simulate_file: Path,
-             live_dir: Path, table1_file: Path | None = None) -> RunOutputs:
+             live_dir: Path, table1_file: Path | None = None, zeroshot_family: str = "") -> RunOutputs:
     """Read a run whose stage folders are dirs (tables, synth, renders, splats, hand, collision, predictions,
-    trials)."""
+    trials), objects and grasps in their training sets (training_sets)."""
     rejects = {name: rows(dirs[key] / "rejects.parquet") for name, key in
                (("synthesize", "synth"), ("ingest", "tables"), ("render", "renders"), ("fit_objects", "splats"),
                 ("collision", "collision"))}
+    objects, grasps = rows(dirs["tables"] / "objects.parquet"), rows(dirs["tables"] / "grasps.parquet")
+    has_ycb = any(o["split"] == "zeroshot" for o in objects)
     return RunOutputs(
-        objects=rows(dirs["tables"] / "objects.parquet"), grasps=rows(dirs["tables"] / "grasps.parquet"),
+        objects=training_sets(objects, zeroshot_family, has_ycb),
+        grasps=training_sets(grasps, zeroshot_family, has_ycb),
         views=rows(dirs["renders"] / "views.parquet"), splats=rows(dirs["splats"] / "splats.parquet"),
         hand_fit=rows(dirs["hand"] / "hand_fit.parquet"), grasp_check=rows(dirs["hand"] / "grasp_check.parquet"),
         collision=rows(dirs["collision"] / "collision.parquet"), trials=rows(dirs["trials"] / "trials.parquet"),

@@ -10,6 +10,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from pipeline.core.progress import track
 from pipeline.core.views import Views
 from pipeline.splat.densify import Densifier, DensifySettings
 from pipeline.splat.gaussians import Gaussians
@@ -79,8 +80,9 @@ def _render_view(model: Gaussians, views: Views, k: int, s: FitSettings, place: 
 
 
 def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, place: Placement = world,
-        penalty: Callable[[Gaussians], Tensor] | None = None) -> list[float]:
-    """Optimise model in place on views, one random view per step; returns the loss of every step.
+        penalty: Callable[[Gaussians], Tensor] | None = None, progress: str | None = None) -> list[float]:
+    """Optimise model in place on views, one random view per step; returns the loss of every step (with
+    progress, its steps are counted under that name: pipeline.core.progress).
 
     Raises FitDiverged when the loss or the parameters stop being finite.
 
@@ -94,7 +96,7 @@ def fit(model: Gaussians, views: Views, s: FitSettings, scene_scale: float, plac
     decay = s.lr_means_final ** (1 / max(1, s.iterations))
     densifier = Densifier(s.densify, scene_scale)
     losses = []
-    for step in range(s.iterations):
+    for step in track(range(s.iterations), progress, unit="step"):
         k = int(torch.randint(len(views), (1,), generator=gen))
         out = _render_view(model, views, k, s, place)
         out.means2d.retain_grad()

@@ -160,3 +160,38 @@ def table1(predictions: dict[str, list[dict]], trials: list[dict], reference: st
         if first in simulated and second in simulated:
             out["mcnemar"][name] = mcnemar(trials, first, second)
     return out
+
+
+ROW_ERRORS = ("mje_cm", "rre_deg", "transl_cm")
+HANDS = ("mano_capsule", "softhand")
+
+
+def table_rows(result: dict, predictions: dict[str, list[dict]], baselines_from: str) -> dict[str, dict]:
+    """Table I (result: table1's) as one flat row per method, the variants' models, the mean grasp, retrieval and
+    the ground truth, with the same keys: test errors (mean and sd over seeds), this minus the reference on MJE
+    with its 95% interval, and the simulated success rates per hand. `dvc metrics show` prints a line for each."""
+    reference = result["reference"]
+    rows = {v: {**{m: e[m]["mean"] for m in ROW_ERRORS}, **{f"{m}_sd": e[m]["sd"] for m in ROW_ERRORS},
+                "seeds": e["mje_cm"]["seeds"]} for v, e in result["variants"].items()}
+    for baseline in ("mean", "retrieval"):
+        seeds = _per_seed_means(predictions[baselines_from], baseline, "test")
+        rows[baseline] = {m: float(np.mean([s[m] for s in seeds.values()])) for m in ROW_ERRORS}
+    rows["ground_truth"] = dict.fromkeys(ROW_ERRORS, 0.0)
+    for v, diff in result["vs_reference"].items():
+        rows[v] |= _difference(diff["mje_cm"], reference, 1)
+    for baseline, diff in result["vs_baselines"].items():
+        rows[baseline] |= _difference(diff["mje_cm"], reference, -1)  # stored as the reference minus the baseline
+    for key, rates in result["simulation"].items():
+        variant, method, hand = key.split("/")
+        name = variant if method == "model" else method
+        if name in rows and (method == "model" or variant in (baselines_from, "ground_truth")):
+            rows[name] |= {f"{rule}_{hand}": rates[rule]["estimate"] for rule in RULES} | {
+                "trials": rates["hold"]["n"]}
+    return rows
+
+
+def _difference(interval: dict, reference: str, sign: int) -> dict[str, float]:
+    """This minus reference on MJE (sign -1: interval is reference minus this) with its 95% bounds."""
+    low, high = sorted((sign * interval["low"], sign * interval["high"]))
+    return {f"minus_{reference}_mje_cm": sign * interval["estimate"], f"minus_{reference}_mje_low": low,
+            f"minus_{reference}_mje_high": high}

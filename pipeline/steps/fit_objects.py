@@ -13,7 +13,7 @@ from pipeline.core import tables
 from pipeline.core.executor import map_ordered
 from pipeline.core.preview import write_side_by_side
 from pipeline.core.rejects import Rejects, display_path
-from pipeline.model.splits import set_of
+from pipeline.core.sets import set_of
 from pipeline.splat.objects import RUN_TIMES, ObjectFitSettings, fit_object
 from pipeline.splat.ply import write_ply
 

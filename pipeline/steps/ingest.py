@@ -3,6 +3,7 @@ tables."""
 
 from __future__ import annotations
 
+import errno
 import json
 import logging
 from dataclasses import dataclass, field
@@ -10,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
-from tqdm import tqdm
 
 from pipeline.core import camera, meshes, tables
 from pipeline.core.ids import split_for
+from pipeline.core.progress import track
 from pipeline.core.rejects import Rejects, display_path
 from pipeline.grasp.surface import ObjectSurface
 from pipeline.hand import HandLayer
@@ -91,7 +92,7 @@ def read_graspxl_objects(root: Path, test_fraction: float, val_fraction: float, 
         rejects.add("object", item, display_path(path, base), reason)
     source = "embedded" if (Path(root) / graspxl.EMBEDDED_MARKER).is_file() else "graspxl"
     rows = []
-    for e in tqdm(entries, desc="objects", unit="obj", disable=None):
+    for e in track(entries, "objects", unit="object"):
         try:
             info = load_checked_mesh(e.mesh_path, e.object_id, root, limits)
         except meshes.MeshError as exc:
@@ -113,7 +114,7 @@ def read_ycb_objects(root: Path, units: str, base: Path, rejects: Rejects,
     for item, path, reason in problems:
         rejects.add("object", item, display_path(path, base), reason)
     loaded = []
-    for object_id, path in tqdm(entries, desc="ycb", unit="obj", disable=None):
+    for object_id, path in track(entries, "ycb", unit="object"):
         try:
             loaded.append((object_id, path, load_checked_mesh(path, object_id, root, limits)))
         except meshes.MeshError as exc:
@@ -276,7 +277,7 @@ def read_sequences(root: Path, objects: dict[str, ObjectRef], convention: str, h
         convention = resolve_convention(entries, objects, root, hand, lift_threshold, limits)
     out, layer, surfaces = _SequenceColumns(convention=convention), HandLayer(hand), _Surfaces(root, limits)
     rest_wrist = hand.rest_joints()[0]
-    for e in tqdm(entries, desc="sequences", unit="seq", disable=None):
+    for e in track(entries, "sequences", unit="sequence"):
         item, shown = f"{e.object_id}/{e.dataset}/{e.attempt}", display_path(e.path, base)
         if e.object_id not in objects:
             rejects.add("sequence", item, shown, f"no ingested object '{e.object_id}' for this sequence")
@@ -326,8 +327,10 @@ def ingest(graspxl_root: Path | None, convention: str, ycb_root: Path | None, yc
     if not lift_threshold > 0:
         raise ValueError(f"ingest.lift_threshold_m must be above 0, not {lift_threshold!r}")
     for name, root in (("GraspXL", graspxl_root), ("YCB", ycb_root)):
+        if root and not Path(root).exists():
+            raise FileNotFoundError(errno.ENOENT, f"{name} root missing", str(root))
         if root and not Path(root).is_dir():
-            raise FileNotFoundError(f"{name} root is not a folder: {root}")
+            raise ValueError(f"{name} root is not a folder: {root}")
     rejects = Rejects("ingest")
     rows = read_graspxl_objects(graspxl_root, test_fraction, val_fraction, base, rejects, limits) \
         if graspxl_root else []

@@ -105,7 +105,9 @@ def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table,
     for key in wanted:
         g = by_key.get(key) or by_key.get(f"ground_truth/ground_truth/{key}")
         if g is None or g.object_id not in parts:
-            raise ValueError(f"no trial {key!r} to save (give variant/method/grasp_id or a grasp id)")
+            some = ", ".join(sorted(by_key)[:3])
+            raise ValueError(f"no trial {key!r} to save: give variant/method/grasp_id or a grasp id, one of "
+                             f"{len(by_key)} such as {some}")
         visual = meshes.load_object_mesh(rows[g.object_id], base)
         for hand in HANDS:
             stem = f"{g.variant}-{g.method}-{g.grasp_id}-{hand}".replace("/", "-")

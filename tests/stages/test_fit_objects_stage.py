@@ -27,4 +27,4 @@ def test_fit_objects_runs_alone_with_overrides(tmp_path):
 
 def test_fit_objects_names_a_missing_input_table(tmp_path):
     res = run_stage("fit_objects", f"fit_objects.tables_dir={tmp_path}", f"fit_objects.renders_dir={tmp_path}")
-    assert res.returncode != 0 and "missing input" in res.stderr and "objects.parquet" in res.stderr
+    assert res.returncode != 0 and f"{tmp_path / 'objects.parquet'} does not exist" in res.stderr

@@ -64,5 +64,5 @@ def test_the_catalog_s_default_families_are_params_yaml_s():
 
 
 def test_a_negative_train_objects_is_refused_before_any_work():
-    with pytest.raises(ValueError, match="train_objects must be 0 .* not -2"):
+    with pytest.raises(ValueError, match="variants.full.train_objects must be at least 0, not -2"):
         load_settings(("variants",), ["variants.full.train_objects=-2"], ROOT / "params.yaml")

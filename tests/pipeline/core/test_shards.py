@@ -38,6 +38,6 @@ def test_a_stage_takes_its_shard_within_only_and_every_object_when_unsharded():
 
 
 def test_only_naming_an_unknown_object_is_an_error():
-    with pytest.raises(ValueError, match="'only' names 1 object ids that are not in the objects table: mug_9 "
+    with pytest.raises(ValueError, match="only names 1 object ids that are not in the objects table: mug_9 "
                                          r"\(known: box_0, mug_1\)"):
         shards.selection(["box_0", "mug_1"], ["mug_9", "box_0"], 0, 1)

@@ -1,7 +1,8 @@
 import pyarrow as pa
 import pytest
 
-from pipeline.model.splits import first_objects, set_of, training_object_count
+from pipeline.core.sets import set_of
+from pipeline.model.splits import first_objects, training_object_count
 
 
 def test_first_objects_are_nested_and_independent_of_the_input_order():

@@ -4,6 +4,7 @@ import re
 import numpy as np
 
 from pipeline.report import charts, page, sections
+from tests.conftest import ROOT
 
 
 def external_loads(html: str) -> list[str]:
@@ -28,6 +29,7 @@ def test_charts_are_inline_svg_and_the_dvc_template_carries_vega_itself():
     assert "{plot_divs}" in template and "window.vegaEmbed" in template
     markup = re.sub(r"<script[^>]*>.*?</script>", "", template, flags=re.S)  # the bundle's own code aside
     assert "<script src" not in template and external_loads(markup) == []
+    assert (ROOT / ".dvc/plots_template.html").read_text() == template  # the committed copy is current
 
 
 def test_results_rows_put_each_variant_and_baseline_beside_the_ground_truth():

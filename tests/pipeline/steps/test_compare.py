@@ -5,6 +5,7 @@ from pipeline.steps.compare import (
     model_minus_baseline,
     paired_difference,
     table1,
+    table_rows,
 )
 
 
@@ -72,3 +73,20 @@ def test_learning_curves_group_variants_that_differ_only_in_training_objects():
     assert mje == sorted(mje, reverse=True) and abs(mje[0] - mje[2] - 1.5) < 1e-6
     assert points[0]["model"]["mje_cm"]["low"] - 1e-9 <= mje[0] <= points[0]["model"]["mje_cm"]["high"] + 1e-9
     assert points[2]["mean"]["rre_deg"]["n"] == 4  # four objects resampled
+
+
+def test_table_rows_give_every_method_one_flat_row_with_the_same_error_keys():
+    trials = (_trials("full", "model", True) + _trials("full", "mean", False, seeds=(0,))
+              + _trials("ground_truth", "ground_truth", True, seeds=(-1,)))
+    predictions = {"full": _rows("full", 0.0), "other": _rows("other", 0.5)}
+    rows = table_rows(table1(predictions, trials, "full", "full", resamples=200), predictions, "full")
+    assert list(rows) == ["full", "other", "mean", "retrieval", "ground_truth"]
+    assert all(isinstance(v, (int, float)) for row in rows.values() for v in row.values())
+    assert abs(rows["other"]["mje_cm"] - rows["full"]["mje_cm"] - 0.5) < 1e-9 and rows["full"]["seeds"] == 3
+    assert abs(rows["other"]["minus_full_mje_cm"] - 0.5) < 1e-9 and rows["other"]["minus_full_mje_low"] > 0
+    mean = rows["mean"]  # 1 cm worse than seed 0, 0.99 than the model averaged over its seeds
+    assert abs(mean["minus_full_mje_cm"] - 0.99) < 1e-9
+    assert mean["minus_full_mje_low"] <= mean["minus_full_mje_cm"] <= mean["minus_full_mje_high"]
+    assert (rows["full"]["contact_softhand"], mean["contact_softhand"], mean["trials"]) == (1.0, 0.0, 4)
+    assert rows["ground_truth"]["mje_cm"] == 0.0 and rows["ground_truth"]["hold_softhand"] == 0.5
+    assert "contact_softhand" not in rows["other"]  # not simulated

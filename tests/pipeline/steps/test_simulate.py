@@ -1,4 +1,9 @@
+import pytest
+
+from pipeline.core import tables
 from pipeline.sim.runner import GraspToTest
+from pipeline.sim.scene import Physics
+from pipeline.sim.trial import Protocol
 from pipeline.steps import simulate as step
 
 
@@ -13,3 +18,12 @@ def test_an_object_whose_scene_cannot_be_built_gives_failed_trials_of_their_own_
     rows = step._object_task((obj, {"object_id": "gone", "part_paths": []}, [_grasp()]))
     assert [(r["hand"], r["failure"], r["hold_success"], r["contact_success"]) for r in rows] == [
         ("mano_capsule", "sim_error", False, False), ("softhand", "sim_error", False, False)]
+
+
+def test_a_scene_asked_for_that_names_no_trial_is_refused_with_examples_of_what_exists(open_hand, tmp_path):
+    empty = {name: tables.build_table(schema, tables.rows_to_columns(schema, []))
+             for name, schema in (("objects", tables.OBJECTS), ("collision", tables.COLLISION))}
+    with pytest.raises(ValueError, match=r"no trial 'full/model/nope' to save: give variant/method/grasp_id or a "
+                                         r"grasp id, one of 1 such as full/model/g1"):
+        step.saved_scenes(["full/model/nope"], [_grasp()], empty["objects"], empty["collision"], open_hand,
+                          Physics(), Protocol(), tmp_path)
