@@ -119,7 +119,7 @@ def _check_report(path: Path, objects: int, predictions: bool) -> None:
         assert f'<section id="{anchor}">' in html
     assert html.count('<div class="object">') == objects and "input image" in html and "ground truth (3DGS)" in html
     assert ("predicted (3DGS)" in html) == predictions
-    assert "The paper's Table I" in html and "ground truth (ceiling)" in html and html.count("<svg") >= 3
+    assert "paper: GraspLAT (ours)" in html and "this run: ground truth (ceiling)" in html and html.count("<svg") >= 3
     assert "softhand: ground_truth/ground_truth" in html  # a MuJoCo snapshot
     assert external_loads(html) == [] and "<script" not in html
 

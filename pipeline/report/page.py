@@ -14,8 +14,11 @@ from pipeline.core import atomic
 STYLE = """body{font-family:sans-serif;margin:2em auto;max-width:1200px;color:#222}
 table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
 th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}.note{color:#666;font-size:90%}
-figure{display:inline-block;margin:4px;text-align:center;font-size:80%}figure img{display:block}
-.object{border-top:1px solid #ddd;padding:6px 0}nav a{margin-right:1em}"""
+figure{display:inline-block;margin:4px;text-align:center;font-size:80%}figure img{display:block;cursor:zoom-in}
+figure img:focus{position:fixed;inset:0;margin:auto;width:min(90vw,90vh);height:auto;max-height:90vh;
+object-fit:contain;z-index:10;cursor:zoom-out;image-rendering:pixelated;background:#fff;outline:none;
+box-shadow:0 0 0 100vmax rgba(0,0,0,0.7)}
+.object{border-top:1px solid #ddd;padding:6px 0}nav a{margin-right:1em}"""  # a clicked image fills the view
 
 
 def text(value: object) -> str:
@@ -50,7 +53,7 @@ def image(source: np.ndarray | Path | bytes, caption: str = "", width: int | Non
     else:
         png = source if isinstance(source, bytes) else Path(source).read_bytes()
     size = f' width="{width}"' if width else ""
-    return f'<figure><img src="{png_uri(png)}"{size} alt="{text(caption)}">{text(caption)}</figure>'
+    return f'<figure><img src="{png_uri(png)}"{size} alt="{text(caption)}" tabindex="0">{text(caption)}</figure>'
 
 
 def section(anchor: str, title: str, body: str) -> str:
@@ -63,5 +66,7 @@ def document(title: str, sections: list[tuple[str, str, str]]) -> str:
     nav = "".join(f'<a href="#{a}">{text(t)}</a>' for a, t, _ in sections)
     parts = "\n".join(section(a, t, b) for a, t, b in sections)
     return (f"<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{text(title)}</title>\n"
-            f"<style>{STYLE}</style>\n</head>\n<body>\n<h1>{text(title)}</h1>\n<nav>{nav}</nav>\n{parts}\n"
+            f"<style>{STYLE}</style>\n</head>\n<body>\n<h1>{text(title)}</h1>\n<nav>{nav}</nav>\n"
+            "<p class=\"note\">Click an image to enlarge it; click anywhere else to put it back.</p>\n"
+            f"{parts}\n"
             "</body>\n</html>\n")

@@ -33,15 +33,26 @@ def grasp_renders(asset: HandAsset, hand: Gaussians, obj: Gaussians, view: dict,
     return out
 
 
+BACKGROUND = (236, 236, 236)  # the snapshots' backdrop: light, so the dark hand and object stand out
+
+
 def snapshot(model: mujoco.MjModel, data: mujoco.MjData, height: int = 240, width: int = 320) -> np.ndarray:
-    """RGB uint8 [height, width, 3] of the scene from a camera looking at the object."""
+    """RGB uint8 [height, width, 3] of the scene from a camera looking at the object, lit by a bright headlight,
+    on a light background (the pixels no geom covers)."""
+    model.vis.headlight.ambient[:] = 0.45
+    model.vis.headlight.diffuse[:] = 0.65
+    model.vis.headlight.specular[:] = 0.2
     renderer = mujoco.Renderer(model, height, width)
     try:
         camera = mujoco.MjvCamera()
         camera.lookat[:] = data.body("object").xpos
         camera.distance, camera.azimuth, camera.elevation = 0.45, 135.0, -25.0
         renderer.update_scene(data, camera=camera)
-        return renderer.render().copy()
+        rgb = renderer.render().copy()
+        renderer.enable_segmentation_rendering()
+        renderer.update_scene(data, camera=camera)
+        rgb[renderer.render()[..., 0] < 0] = BACKGROUND
+        return rgb
     finally:
         renderer.close()
 

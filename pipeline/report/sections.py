@@ -93,16 +93,20 @@ def training_section(curves: dict[str, dict[str, list[tuple[float, float]]]]) ->
         seeds = sorted({name.split("/")[0] for name in terms if name.startswith("seed-")})
         if not seeds:
             continue
-        losses = [r for r in _series(terms, f"{seeds[0]}/train/", "", False) if r["value"] > 0]
+        train = _series(terms, f"{seeds[0]}/train/", "", False)
+        losses = [r for r in train if r["value"] > 0 and r["series"] != "alpha"]
+        schedule = [r for r in train if r["series"] == "alpha"]
         val = _series(terms, "seed-", "/val/mje_cm", True)
         val_img = _series(terms, "seed-", "/val/img", True)
         shares = _series(terms, f"{seeds[0]}/grad_share/", "", False)
-        parts = [charts.line_chart(losses, "step", "value", "series", f"{seeds[0]}: loss terms", log_y=True)]
-        parts += [charts.line_chart(val, "step", "value", "series", "validation MJE (cm), every seed")] if val else []
-        parts += [charts.line_chart(val_img, "step", "value", "series", "validation L_img, every seed")] \
-            if val_img else []
-        parts += [charts.line_chart(shares, "step", "value", "series", f"{seeds[0]}: gradient-norm share")] \
-            if shares else []
+        parts = [charts.loss_chart(losses, schedule, f"{seeds[0]}: training loss terms")]
+        parts += [charts.line_chart(val, "step", "value", "series", "validation MJE, every seed",
+                                    axes=("step", "MJE (cm)"), legend="seed")] if val else []
+        parts += [charts.line_chart(val_img, "step", "value", "series", "validation L_img, every seed",
+                                    axes=("step", "L_img"), legend="seed")] if val_img else []
+        parts += [charts.line_chart(shares, "step", "value", "series", f"{seeds[0]}: gradient-norm share",
+                                    axes=("step", "share of the summed norms"), legend="term",
+                                    palette=charts.TERM_COLOURS)] if shares else []
         out.append(f"<h3>{text(variant)}</h3><figure>{''.join(parts)}</figure>")
     return "".join(out) or "<p>No training curves were logged.</p>"
 
@@ -218,25 +222,36 @@ def family_section(metrics: dict[str, dict], variant: str) -> str:
               "best similarity; nearest: against the closest ground-truth grasp of the same object.</p>")
 
 
+TABLE_I_HEADER = ["method", "grasp accuracy: contact rule % *", "MJE (cm) *", "RRE (deg) *", "translation (cm) *",
+                  "zero-shot grasp accuracy % *", "time (ms/image) *", "SoftHand-like: hold rule %",
+                  "MANO-capsule: contact rule %", "MANO-capsule: hold rule %"]
+
+
+def table_one_rows(ours: list[list[object]]) -> list[list[object]]:
+    """The paper's published rows, then this run's (results_rows), in TABLE_I_HEADER's columns: the columns
+    both have first (starred), this run's other hand and rule after."""
+    paper = [[f"paper: {name}", acc, mje, rre, tr, ycb, 1000.0 * t, None, None, None]
+             for name, acc, mje, rre, tr, ycb, t in PAPER_TABLE_I]
+    run = [[f"this run: {r[0]}", r[1], r[5], r[6], r[7], r[8], r[9], r[2], r[3], r[4]] for r in ours]
+    return paper + run
+
+
 def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: str, table1: dict | None = None) -> str:
-    """This run's Table I with its intervals and comparisons, next to the paper's, labelled as a different
-    dataset and hand model."""
-    header = ["method", "SoftHand-like: contact rule %", "SoftHand-like: hold rule %", "MANO-capsule: contact rule %",
-              "MANO-capsule: hold rule %", "MJE (cm)", "RRE (deg)", "translation (cm)",
-              "zero-shot: SoftHand-like contact %", "inference (ms/image)"]
+    """This run's Table I beside the paper's published rows, the comparable columns aligned and marked, with its
+    intervals and comparisons."""
     shown = {v: m for v, m in metrics.items() if not table1 or v in table1.get("variants", metrics)}
-    ours = table(header, results_rows(shown, simulate, baselines_from), digits=2)
-    paper = table(["method", "grasp accuracy %", "MJE (cm)", "RRE (deg)", "translation (cm)", "YCB grasp accuracy %",
-                   "time (s)"], [list(r) for r in PAPER_TABLE_I])
-    return (f"<h3>This run (test split; MuJoCo)</h3>{ours}<p class=\"note\">Grasp accuracy under the paper's rule "
-            "(at least two fingers touch) and the stricter hold rule (six pulls, under 2 cm and 15 degrees), with "
-            "the SoftHand-like and the MANO-capsule hands: % [Wilson 95% interval] over n trials pooled over seeds. "
-            "Errors: mean &plusmn; sd over seeds. The zero-shot set is the held-out shape family (or YCB). "
-            "Inference time is the median per image on this run's device.</p>"
-            + comparisons_section(table1 or {}) + family_section(metrics, baselines_from)
-            + f"<h3>The paper's Table I (published numbers)</h3>{paper}<p class=\"note\">A different dataset (5,849 "
-            "GraspXL objects, 512-pixel images, DINOv2), simulator (IsaacGym) and hand (the QB SoftHand): these "
-            "numbers are a reference, not comparable with this run's.</p>")
+    rows = table_one_rows(results_rows(shown, simulate, baselines_from))
+    return ("<h3>Table I: the paper's published rows and this run's (test split)</h3>"
+            + table(TABLE_I_HEADER, rows, digits=2)
+            + "<p class=\"note\">Starred columns are measured the same way in kind, not on the same data: the paper "
+              "used 5,849 GraspXL objects, 512-pixel images, DINOv2, IsaacGym and the QB SoftHand; this run uses "
+              "the embedded default (or the study), MuJoCo and a SoftHand-like hand, so no paper number can be "
+              "compared with one of this run's. This run's rates are % [Wilson 95% interval] n=trials pooled over "
+              "seeds, under the paper's rule (at least two fingers touch) and the stricter hold rule (six pulls, "
+              "under 2 cm and 15 degrees); its errors are mean &plusmn; sd over seeds; its zero-shot set is the "
+              "held-out shape family (or YCB), the paper's is YCB; its time is the median per image on this run's "
+              "device.</p>"
+            + comparisons_section(table1 or {}) + family_section(metrics, baselines_from))
 
 
 def simulation_section(trials: list[dict], snapshots: list[tuple[np.ndarray, str]]) -> str:

@@ -98,3 +98,13 @@ def test_the_study_section_shows_the_published_table_one_comparisons_and_curve()
     assert f"{full['mean']:.2f} ± {full['sd']:.2f}" in html and "retrieval grasp (baseline)" in html
     assert html.count("<svg") == 2 and "Paired simulated trials" in html
     assert "No study results are published" in sections.study_section({})
+
+
+def test_table_one_puts_the_paper_s_rows_beside_this_run_s_in_the_shared_columns():
+    ours = [["full (model)", "50 [15, 85] n=4", "25 [5, 70] n=4", "60 [30, 85] n=4", "20 [5, 50] n=4",
+             "4.00 ± 0.50", "40.00", "5.00 ± 0.25", "40 [10, 80] n=5", 20.0]]
+    rows = sections.table_one_rows(ours)
+    assert len(rows[0]) == len(rows[-1]) == len(sections.TABLE_I_HEADER)
+    assert rows[2] == ["paper: GraspLAT (ours)", 61.4, 1.58, 15.15, 5.23, 63.2, 380.0, None, None, None]
+    assert rows[-1] == ["this run: full (model)", "50 [15, 85] n=4", "4.00 ± 0.50", "40.00", "5.00 ± 0.25",
+                        "40 [10, 80] n=5", 20.0, "25 [5, 70] n=4", "60 [30, 85] n=4", "20 [5, 50] n=4"]
