@@ -15,7 +15,7 @@ from pipeline.hand import load_hand
 from pipeline.report.inputs import load_run
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
-from pipeline.steps.report import report_html
+from pipeline.steps.report import TURNTABLE_FRAMES, report_html
 
 log = logging.getLogger("grasplat.report")
 SECTIONS = ("hand", "synthesize", "ingest", "render", "fit_objects", "fit_hand", "collision", "variants", "train",
@@ -40,7 +40,8 @@ def main(argv: list[str] | None = None) -> None:
     html = report_html(run, hand, dirs["hand"], [d / "side_by_side" for d in sheet_dirs], Path.cwd(),
                        sim.baselines_from, section.snapshots, pick(Physics, sim), pick(Protocol, sim),
                        section.backend, section.gallery_objects,
-                       json.loads(study.read_text()) if study and study.is_file() else None)
+                       json.loads(study.read_text()) if study and study.is_file() else None,
+                       turntable=TURNTABLE_FRAMES)
     atomic.write_text(section.out_file, html)
     log.info("report: %d objects, %d trials, %.1f MB", len(run.objects), len(run.trials), len(html) / 1e6)
     print(f"Report: {section.out_file.resolve()}")

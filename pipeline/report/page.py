@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import base64
 import html
+import io
 import math
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from pipeline.core import atomic
 
@@ -45,11 +47,23 @@ def png_uri(png: bytes) -> str:
     return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
 
 
+def _uint8(array: np.ndarray) -> np.ndarray:
+    return array if array.dtype == np.uint8 else (np.clip(array, 0, 1) * 255).round().astype(np.uint8)
+
+
+def animated_png(frames: np.ndarray, frame_ms: int = 150) -> bytes:
+    """An animated PNG (APNG, looping; every browser plays it, no script) of frames [F, H, W, 3]."""
+    images = [Image.fromarray(_uint8(f)) for f in frames]
+    buf = io.BytesIO()
+    images[0].save(buf, format="PNG", save_all=True, append_images=images[1:], duration=frame_ms, loop=0)
+    return buf.getvalue()
+
+
 def image(source: np.ndarray | Path | bytes, caption: str = "", width: int | None = None) -> str:
-    """A captioned figure of an image array [H, W, 3] (uint8, or float in [0, 1]), PNG file or PNG bytes."""
+    """A captioned figure of an image array [H, W, 3] (uint8, or float in [0, 1]; [F, H, W, 3]: an animation),
+    PNG file or PNG bytes."""
     if isinstance(source, np.ndarray):
-        array = source if source.dtype == np.uint8 else (np.clip(source, 0, 1) * 255).round().astype(np.uint8)
-        png = atomic.png_bytes(array)
+        png = animated_png(source) if source.ndim == 4 else atomic.png_bytes(_uint8(source))
     else:
         png = source if isinstance(source, bytes) else Path(source).read_bytes()
     size = f' width="{width}"' if width else ""

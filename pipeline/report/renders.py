@@ -20,16 +20,32 @@ from pipeline.splat.gaussians import Gaussians
 
 @torch.no_grad()
 def grasp_renders(asset: HandAsset, hand: Gaussians, obj: Gaussians, view: dict, grasps: list[tuple[GraspToTest, str]],
-                  base: Path, backend: str = "auto") -> list[tuple[np.ndarray, str]]:
-    """(image [H, W, 3] in [0, 1], caption) of each grasp (object frame) seen from one grasp view's camera."""
+                  base: Path, backend: str = "auto", turntable: int = 0) -> list[tuple[np.ndarray, str]]:
+    """(image [H, W, 3] in [0, 1], caption) of each grasp (object frame) seen from one grasp view's camera; with
+    turntable frames, then (frames [F, H, W, 3], caption) of each seen from that camera turned about the object's
+    vertical axis in turntable equal steps."""
     layer, faces = HandLayer(asset), faces_of(asset)
     target, _ = load_views([view], base)
     t = lambda a: torch.as_tensor(np.asarray(a, np.float32))[None]  # noqa: E731
-    out = []
+    orbit = target.viewmats[0] @ turn_about_z(turntable) if turntable else None  # [F, 4, 4] world-to-camera
+    out, turns = [], []
     for g, caption in grasps:
         scene = render_scene(hand, layer, faces, t(g.hand_rot), t(g.hand_pose), t(g.betas), t(g.hand_trans), [obj],
                              None, target.viewmats[None], target.Ks[None], *target.size, torch.ones(3), backend)
         out.append((scene.rgb[0, 0].clamp(0, 1).numpy(), caption))
+        if orbit is not None:
+            scene = render_scene(hand, layer, faces, t(g.hand_rot), t(g.hand_pose), t(g.betas), t(g.hand_trans),
+                                 [obj], None, orbit[None], target.Ks[:1].expand(len(orbit), 3, 3)[None],
+                                 *target.size, torch.ones(3), backend)
+            turns.append((scene.rgb[0].clamp(0, 1).numpy(), f"{caption}, turntable"))
+    return out + turns
+
+
+def turn_about_z(frames: int) -> torch.Tensor:  # -> [F, 4, 4]
+    """Rotations about the object frame's z axis (its vertical) by k / frames of a turn, k = 0 .. frames - 1."""
+    angle = torch.arange(frames, dtype=torch.float32) * (2 * np.pi / frames)
+    out = torch.eye(4).repeat(frames, 1, 1)
+    out[:, 0, 0], out[:, 0, 1], out[:, 1, 0], out[:, 1, 1] = angle.cos(), -angle.sin(), angle.sin(), angle.cos()
     return out
 
 

@@ -43,9 +43,13 @@ def choose_grasps(objects: list[dict], truth: dict[str, GraspToTest], predicted:
     return out
 
 
+TURNTABLE_FRAMES = 12  # frames of each gallery grasp's 3DGS turntable (an animated PNG: 36 KB at 128 px here)
+
+
 def gallery_renders(run: RunOutputs, asset: HandAsset, hand_ply: Path, chosen: dict[str, str], truth: dict,
-                    predicted: dict, base: Path, backend: str) -> tuple[dict[str, list], str]:
-    """The chosen grasps (and their predictions) rendered from 3DGS per object, and a note on what failed."""
+                    predicted: dict, base: Path, backend: str, turntable: int = 0) -> tuple[dict[str, list], str]:
+    """The chosen grasps (and their predictions) rendered from 3DGS per object (with turntable frames, also as
+    turntables: renders.grasp_renders), and a note on what failed."""
     try:
         hand = from_splats(read_ply(hand_ply), asset)
     except (PlyError, OSError) as exc:
@@ -63,7 +67,7 @@ def gallery_renders(run: RunOutputs, asset: HandAsset, hand_ply: Path, chosen: d
                                                           else [])
         try:
             obj = Gaussians.from_splats(read_ply(plys[oid]))
-            out[oid] = renders.grasp_renders(asset, hand, obj, first_view[gid], cases, base, backend)
+            out[oid] = renders.grasp_renders(asset, hand, obj, first_view[gid], cases, base, backend, turntable)
         except RENDER_ERRORS as exc:
             log.warning("report: no 3DGS renders of %s (%s)", oid, exc)
             failed.append(f"{oid}: {exc}")
@@ -102,13 +106,14 @@ def gallery_pngs(views: list[dict], grasp_ids: set[str], base: Path) -> dict[str
 
 def report_html(run: RunOutputs, asset: HandAsset, hand_dir: Path, sheet_dirs: list[Path], base: Path,
                 baselines_from: str, snapshots: int, physics: Physics, protocol: Protocol,
-                backend: str = "auto", gallery: int = 24, study: dict | None = None) -> str:
+                backend: str = "auto", gallery: int = 24, study: dict | None = None, turntable: int = 0) -> str:
     """The whole self-contained report page; its gallery shows at most gallery objects; with study (the study's
     published Table I), a section with the study's results beside this run's."""
     truth, predicted = _grasps(run, baselines_from)
     shown = gallery_objects(run.objects, gallery)
     chosen = choose_grasps(shown, truth, predicted)
-    grasp_images, note = gallery_renders(run, asset, hand_dir / "hand.ply", chosen, truth, predicted, base, backend)
+    grasp_images, note = gallery_renders(run, asset, hand_dir / "hand.ply", chosen, truth, predicted, base, backend,
+                                         turntable)
     sheets = {o["object_id"]: d / f"{o['object_id']}.png" for d in sheet_dirs for o in shown
               if (d / f"{o['object_id']}.png").is_file()}
     try:
