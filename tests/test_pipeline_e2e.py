@@ -34,7 +34,7 @@ def _copy_project(dest: Path) -> None:
                             capture_output=True, check=True).stdout.decode().split("\0")
     for rel in filter(None, listed):
         src = ROOT / rel
-        if src.is_file() and not rel.startswith(("data/", ".dvc/tmp", ".dvc/cache")):
+        if src.is_file() and (rel == "data/README.md" or not rel.startswith(("data/", ".dvc/tmp", ".dvc/cache"))):
             (dest / rel).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dest / rel)
 

@@ -121,11 +121,11 @@ def _rate(simulate: dict, key: str, rule: str) -> str | None:
 
 
 def _spread(result: dict, name: str) -> str | None:
-    """mean +- sd over seeds of one error, as the table shows it."""
+    """mean +- sd over seeds of one error, as the table shows it (no sd where the seeds agree: a baseline)."""
     if f"{name}_mean" not in result:
         return None
     sd = result[f"{name}_sd"]
-    return f"{result[f'{name}_mean']:.2f}" + ("" if not np.isfinite(sd) else f" ± {sd:.2f}")
+    return f"{result[f'{name}_mean']:.2f}" + (f" ± {sd:.2f}" if np.isfinite(sd) and sd > 0 else "")
 
 
 def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) -> list[list[object]]:
