@@ -10,7 +10,7 @@ from pipeline.core.cli import failure, run, stage_params
 from pipeline.core.settings import pick
 from pipeline.core.shards import selection
 from pipeline.splat.objects import ObjectFitSettings
-from pipeline.steps.fit_objects import fit_objects
+from pipeline.steps.fit_objects import fit_objects, in_sets
 
 log = logging.getLogger("grasplat.fit_objects")
 OUTPUTS = {"objects", "side_by_side", "splats.parquet", "rejects.parquet"}  # one shard's output set
@@ -25,6 +25,10 @@ def main(argv: list[str] | None = None) -> None:
         views = tables.read_table(section.renders_dir / "views.parquet")
         only = selection(objects.column("object_id").to_pylist(), section.only, section.shard,
                          params["shards"].count, "fit_objects.only")
+        picked = set(in_sets(objects.to_pylist(), tuple(section.splits), params["train"].zeroshot_family))
+        if not picked & set(section.only or picked):
+            raise ValueError(f"fit_objects.splits {section.splits} and fit_objects.only {section.only} select no "
+                             "object of the objects table")
     except FileNotFoundError as exc:
         raise failure("fit_objects", exc) from None
     except ValueError as exc:

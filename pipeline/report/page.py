@@ -14,7 +14,8 @@ from PIL import Image
 from pipeline.core import atomic
 
 STYLE = """body{font-family:sans-serif;margin:2em auto;max-width:1200px;color:#222}
-table{border-collapse:collapse;margin:0.5em 0;display:block;overflow-x:auto;max-width:100%}td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
+table{border-collapse:collapse;margin:0.5em 0;display:block;overflow-x:auto;max-width:100%}
+td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}
 th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}.note{color:#666;font-size:90%}
 figure{display:inline-block;margin:4px;text-align:center;font-size:80%}figure img{display:block;cursor:zoom-in}
 figure img:focus{position:fixed;inset:0;margin:auto;width:min(90vw,90vh);height:auto;max-height:90vh;

@@ -48,6 +48,14 @@ def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
     return {"object_id": object_id, "ply_path": named, **kept}, problems.rows
 
 
+def in_sets(objects: list[dict], splits: tuple[str, ...] | None, zeroshot_family: str = "") -> list[str]:
+    """The ids of objects (rows of the objects table) in the given sets as training sees them (every one when
+    splits is None)."""
+    has_ycb = any(o["split"] == "zeroshot" for o in objects)
+    return [o["object_id"] for o in objects
+            if splits is None or set_of(o["split"], o["object_id"], zeroshot_family, has_ycb) in splits]
+
+
 def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: Path, base: Path,
                 only: list[str] | None = None, workers: int = 1, splits: tuple[str, ...] | None = None,
                 final_dir: Path | None = None, zeroshot_family: str = "") -> tuple[pa.Table, pa.Table]:
@@ -61,10 +69,9 @@ def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: P
             by_object.setdefault(r["object_id"], []).append(r)
     rejects = Rejects("fit_objects")
     todo, rows_in = [], objects.to_pylist()
-    has_ycb = any(o["split"] == "zeroshot" for o in rows_in)
+    chosen = set(in_sets(rows_in, splits, zeroshot_family))
     for obj in rows_in:
-        chosen = splits is None or set_of(obj["split"], obj["object_id"], zeroshot_family, has_ycb) in splits
-        if (only is not None and obj["object_id"] not in only) or not chosen:
+        if (only is not None and obj["object_id"] not in only) or obj["object_id"] not in chosen:
             continue
         if obj["object_id"] in by_object:
             todo.append((obj, sorted(by_object[obj["object_id"]], key=lambda r: r["view_id"])))

@@ -176,13 +176,29 @@ def test_a_stage_run_before_its_inputs_names_the_file_and_the_command_that_makes
         1, f"{stage} failed: {missing} does not exist: make it with `dvc repro {maker}`")
 
 
-def test_an_id_that_is_not_an_object_is_an_error_naming_the_key(graspxl_example, open_hand, tmp_path, capsys,
-                                                                monkeypatch):
+@pytest.fixture
+def example_tables(graspxl_example, open_hand, tmp_path):
+    """The GraspXL example's tables, and an empty views table, under tmp_path/tables."""
     result = ingest(graspxl_example, "original", None, "auto", open_hand, 0.005, 0.2, graspxl_example)
     for name in ("objects", "sequences", "grasps"):
         tables.write_table(getattr(result, name), tmp_path / "tables" / f"{name}.parquet")
+    views = tables.build_table(tables.VIEWS, tables.rows_to_columns(tables.VIEWS, []))
+    tables.write_table(views, tmp_path / "tables" / "views.parquet")
+    return tmp_path / "tables"
+
+
+def test_a_selection_of_no_object_is_an_error(example_tables, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
-    code, line = _exit_line("render", f"render.tables_dir={tmp_path / 'tables'}", f"render.out_dir={tmp_path / 'r'}",
+    code, line = _exit_line("fit_objects", f"fit_objects.tables_dir={example_tables}",
+                            f"fit_objects.renders_dir={example_tables}", f"fit_objects.out_dir={tmp_path / 'f'}",
+                            "fit_objects.splits=[zeroshot]", capsys=capsys)
+    assert (code, line) == (1, "fit_objects failed: fit_objects.splits ['zeroshot'] and fit_objects.only [] select "
+                               "no object of the objects table")
+
+
+def test_an_id_that_is_not_an_object_is_an_error_naming_the_key(example_tables, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    code, line = _exit_line("render", f"render.tables_dir={example_tables}", f"render.out_dir={tmp_path / 'r'}",
                             "render.only=[nosuch_001]", capsys=capsys)
     assert code == 1 and line.startswith("render failed: render.only names 1 object ids that are not in the objects "
                                          "table: nosuch_001 (known: "), line
