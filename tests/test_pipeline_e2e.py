@@ -135,7 +135,8 @@ def _check_plots_and_metrics(root: Path, dvc: list[str]) -> None:
     assert len(datasets.load_dataset(str(root / "data"), "grasps", split="train")) == pq.read_metadata(
         root / "data/tables/grasps.parquet").num_rows
     shown = _run(dvc + ["metrics", "show"], root)
-    lines = shown.strip().splitlines()  # Table I: a header, then one row per method
-    assert [line.split()[0] for line in lines] == ["Path"] + [f"metrics/table/{name}.json" for name in (
-        "full", "ground_truth", "mean", "no_photometric", "retrieval", "schedule_only")], shown
-    assert lines[0].split()[1:4] == ["contact_mano_capsule", "contact_softhand", "hold_mano_capsule"], lines[0]
+    lines = shown.strip().splitlines()  # Table I: a header, then one row per method (then the study's, if run)
+    assert [line.split()[0] for line in lines if line.startswith("metrics/")] == [
+        f"metrics/table/{name}.json" for name in ("full", "ground_truth", "mean", "no_photometric", "retrieval",
+                                                  "schedule_only")], shown
+    assert lines[0].split()[:4] == ["Path", "contact_mano_capsule", "contact_softhand", "hold_mano_capsule"], shown

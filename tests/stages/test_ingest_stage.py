@@ -26,7 +26,7 @@ def test_bad_override_and_missing_root_fail_clearly(tmp_path):
     out = run_stage("ingest", f"ingest.graspxl_root={tmp_path / 'absent'}", f"ingest.out_dir={tmp_path}")
     assert out.returncode == 1 and f"{tmp_path / 'absent'} does not exist" in out.stderr
     (tmp_path / "file").write_text("")
-    out = run_stage("ingest", f"ingest.graspxl_root={tmp_path / 'file'}", f"ingest.out_dir={tmp_path}")
+    out = run_stage("ingest", f"ingest.graspxl_root={tmp_path / 'file'}", f"ingest.out_dir={tmp_path / 'out'}")
     assert out.returncode == 1 and "GraspXL root is not a folder" in out.stderr
 
 
