@@ -15,7 +15,7 @@ from torch import Tensor
 from pipeline.core import tables
 from pipeline.core.progress import track
 from pipeline.core.rotations import matrix_to_axis_angle
-from pipeline.core.sets import set_of
+from pipeline.core.sets import sets_of
 from pipeline.hand import HandAsset, HandLayer
 from pipeline.hand.frames import to_camera, to_object
 from pipeline.handsplat.model import from_splats
@@ -55,8 +55,7 @@ def split_examples(e: Examples, grasps: pa.Table, zeroshot_family: str, train_ob
     first that many training objects (first_objects)."""
     split_of = {g["sequence_id"]: g["split"] for g in grasps.to_pylist()}
     source = [split_of[g] for g in e.grasp_ids]
-    has_ycb = "zeroshot" in source
-    sets = [set_of(s, o, zeroshot_family, has_ycb) for s, o in zip(source, e.object_ids, strict=True)]
+    sets = sets_of(source, e.object_ids, zeroshot_family)
     part = lambda name: [i for i, s in enumerate(sets) if s == name]  # noqa: E731
     train = part("train")
     if train_objects:

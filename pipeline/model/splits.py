@@ -6,16 +6,15 @@ from __future__ import annotations
 import pyarrow as pa
 
 from pipeline.core.ids import stable_hash
-from pipeline.core.sets import set_of
+from pipeline.core.sets import sets_of
 
 
 def training_object_count(grasps: pa.Table, zeroshot_family: str, train_objects: int = 0) -> int:
     """How many objects a variant with train_objects trains on: the training set's objects with a grasp (as
     split_examples picks them), or train_objects of them."""
-    rows = grasps.select(["split", "object_id"]).to_pylist()
-    has_ycb = any(r["split"] == "zeroshot" for r in rows)
-    count = len({r["object_id"] for r in rows
-                 if set_of(r["split"], r["object_id"], zeroshot_family, has_ycb) == "train"})
+    ids = grasps.column("object_id").to_pylist()
+    sets = sets_of(grasps.column("split").to_pylist(), ids, zeroshot_family)
+    count = len({o for o, s in zip(ids, sets, strict=True) if s == "train"})
     return min(train_objects, count) if train_objects else count
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from pipeline.core import tables
-from pipeline.core.sets import set_of
+from pipeline.core.sets import sets_of
 
 
 @dataclass
@@ -54,7 +54,8 @@ def _json(path: Path) -> dict:
 def training_sets(items: list[dict], zeroshot_family: str, has_ycb: bool) -> list[dict]:
     """Objects' or grasps' rows with split replaced by the set training put them in (the held-out family's
     objects, split train in the tables, are zeroshot there), so the report counts what training used."""
-    return [{**r, "split": set_of(r["split"], r["object_id"], zeroshot_family, has_ycb)} for r in items]
+    sets = sets_of([r["split"] for r in items], [r["object_id"] for r in items], zeroshot_family, has_ycb)
+    return [{**r, "split": s} for r, s in zip(items, sets, strict=True)]
 
 
 def load_run(dirs: dict[str, Path], variants: list[str], metrics_dir: Path, simulate_file: Path,

@@ -27,17 +27,16 @@ def grasp_renders(asset: HandAsset, hand: Gaussians, obj: Gaussians, view: dict,
     layer, faces = HandLayer(asset), faces_of(asset)
     target, _ = load_views([view], base)
     t = lambda a: torch.as_tensor(np.asarray(a, np.float32))[None]  # noqa: E731
-    orbit = target.viewmats[0] @ turn_about_z(turntable) if turntable else None  # [F, 4, 4] world-to-camera
+    orbit = target.viewmats[0] @ turn_about_z(turntable) if turntable else target.viewmats[:0]  # [F, 4, 4]
+    viewmats = torch.cat([target.viewmats, orbit])  # [1 + F, 4, 4] world-to-camera, the view's own first
+    Ks = target.Ks[:1].expand(len(viewmats), 3, 3)
     out, turns = [], []
-    for g, caption in grasps:
+    for g, caption in grasps:  # one render per grasp: the view, then the turntable's frames
         scene = render_scene(hand, layer, faces, t(g.hand_rot), t(g.hand_pose), t(g.betas), t(g.hand_trans), [obj],
-                             None, target.viewmats[None], target.Ks[None], *target.size, torch.ones(3), backend)
-        out.append((scene.rgb[0, 0].clamp(0, 1).numpy(), caption))
-        if orbit is not None:
-            scene = render_scene(hand, layer, faces, t(g.hand_rot), t(g.hand_pose), t(g.betas), t(g.hand_trans),
-                                 [obj], None, orbit[None], target.Ks[:1].expand(len(orbit), 3, 3)[None],
-                                 *target.size, torch.ones(3), backend)
-            turns.append((scene.rgb[0].clamp(0, 1).numpy(), f"{caption}, turntable"))
+                             None, viewmats[None], Ks[None], *target.size, torch.ones(3), backend)
+        rgb = scene.rgb[0].clamp(0, 1).numpy()
+        out.append((rgb[0], caption))
+        turns += [(rgb[1:], f"{caption}, turntable")] if turntable else []
     return out + turns
 
 

@@ -13,7 +13,7 @@ from pipeline.core import tables
 from pipeline.core.executor import map_ordered
 from pipeline.core.preview import write_side_by_side
 from pipeline.core.rejects import Rejects, display_path
-from pipeline.core.sets import set_of
+from pipeline.core.sets import sets_of
 from pipeline.splat.objects import RUN_TIMES, ObjectFitSettings, fit_object
 from pipeline.splat.ply import write_ply
 
@@ -51,9 +51,9 @@ def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
 def in_sets(objects: list[dict], splits: tuple[str, ...] | None, zeroshot_family: str = "") -> list[str]:
     """The ids of objects (rows of the objects table) in the given sets as training sees them (every one when
     splits is None)."""
-    has_ycb = any(o["split"] == "zeroshot" for o in objects)
-    return [o["object_id"] for o in objects
-            if splits is None or set_of(o["split"], o["object_id"], zeroshot_family, has_ycb) in splits]
+    ids = [o["object_id"] for o in objects]
+    sets = sets_of([o["split"] for o in objects], ids, zeroshot_family)
+    return [o for o, s in zip(ids, sets, strict=True) if splits is None or s in splits]
 
 
 def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: Path, base: Path,
