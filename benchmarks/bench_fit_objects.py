@@ -63,9 +63,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--objects", type=int, default=6)
     parser.add_argument("--baseline-steps", type=int, default=30)
+    parser.add_argument("--iterations", type=int, default=ObjectFitSettings.iterations, help="fitting steps")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    s = ObjectFitSettings()
+    s = ObjectFitSettings(iterations=args.iterations)
     reference = dataclasses.replace(s, backend="reference")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)

@@ -22,7 +22,10 @@ from pipeline.objects.catalog import generate_object, object_ids
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--objects", type=int, default=6)
+    parser.add_argument("--attempts", type=int, default=SynthSettings.attempts, help="attempt slots per object")
+    parser.add_argument("--retries", type=int, default=SynthSettings.retries, help="retries of a failed attempt")
     args = parser.parse_args()
+    settings = SynthSettings(attempts=args.attempts, retries=args.retries)
     model = GraspModel(load_hand(None))
     print(f"hand: {model.asset.name}, torch threads {torch.get_num_threads()}")
     total = grasps = passed = 0.0
@@ -33,7 +36,7 @@ def main() -> None:
         tm.merge_vertices(merge_tex=True, merge_norm=True)
         surface, table = ObjectSurface(tm.vertices, tm.faces), float(tm.vertices[:, 2].min())
         start = time.perf_counter()
-        finals = final_tries(synthesize_grasps(model, surface, table, SynthSettings()))
+        finals = final_tries(synthesize_grasps(model, surface, table, settings))
         total += time.perf_counter() - start
         grasps += len(finals)
         passed += sum(t.quality.passed for t in finals)

@@ -8,6 +8,7 @@ Run: `python -m benchmarks.bench_projection` (under a minute).
 
 from __future__ import annotations
 
+import argparse
 import time
 
 import torch
@@ -32,13 +33,17 @@ def seconds_per_call(project, params: list[torch.Tensor], view: torch.Tensor, K:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--counts", type=int, nargs="+", default=list(COUNTS), help="Gaussians per scene")
+    parser.add_argument("--repeats", type=int, default=20)
+    args = parser.parse_args()
     torch.set_num_threads(1)
     cpu.load_kernel()
     print(f"{'gaussians':>9} {'fused f+b ms':>12} {'torch f+b ms':>12} {'speed-up':>8}")
-    for count in COUNTS:
+    for count in args.counts:
         params, view, K = shell_scene(count, 128)
-        fused = seconds_per_call(cpu.project, params, view, K, 20)
-        torch_ = seconds_per_call(brute.project, params, view, K, 20)
+        fused = seconds_per_call(cpu.project, params, view, K, args.repeats)
+        torch_ = seconds_per_call(brute.project, params, view, K, args.repeats)
         print(f"{count:>9} {fused * 1e3:>12.2f} {torch_ * 1e3:>12.2f} {torch_ / fused:>7.1f}x", flush=True)
 
 

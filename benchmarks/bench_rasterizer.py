@@ -10,6 +10,7 @@ Run: `python -m benchmarks.bench_rasterizer` (about 3 minutes on 2 cores).
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import resource
@@ -74,17 +75,17 @@ def measure(backend: str, count: int, size: int) -> dict:
 
 
 def _in_subprocess(backend: str, count: int, size: int) -> dict:
-    out = subprocess.run([sys.executable, "-m", "benchmarks.bench_rasterizer", backend, str(count), str(size)],
+    out = subprocess.run([sys.executable, "-m", "benchmarks.bench_rasterizer", "--one", backend, str(count), str(size)],
                          check=True, capture_output=True, text=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def main() -> None:
+def main(counts: list[int], sizes: list[int]) -> None:
     print(f"torch threads: {torch.get_num_threads()}")
     print(f"{'gaussians':>9} {'px':>4} {'kernel fwd ms':>13} {'ref fwd ms':>10} {'kernel f+b ms':>13} "
           f"{'ref f+b ms':>10} {'f+b speed-up':>12} {'kernel MB':>9} {'ref MB':>7} {'memory ratio':>12}")
-    for count in COUNTS:
-        for size in SIZES:
+    for count in counts:
+        for size in sizes:
             ours, ref = _in_subprocess("cpu", count, size), _in_subprocess("reference", count, size)
             print(f"{count:>9} {size:>4} {ours['forward'] * 1e3:>13.1f} {ref['forward'] * 1e3:>10.1f} "
                   f"{ours['forward_backward'] * 1e3:>13.1f} {ref['forward_backward'] * 1e3:>10.1f} "
@@ -93,7 +94,12 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 4:
-        print(json.dumps(measure(sys.argv[1], int(sys.argv[2]), int(sys.argv[3]))))
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--counts", type=int, nargs="+", default=list(COUNTS), help="Gaussians per scene")
+    parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES), help="image edges in pixels")
+    parser.add_argument("--one", nargs=3, metavar=("BACKEND", "COUNT", "SIZE"), help="measure one case, as JSON")
+    args = parser.parse_args()
+    if args.one:
+        print(json.dumps(measure(args.one[0], int(args.one[1]), int(args.one[2]))))
     else:
-        main()
+        main(args.counts, args.sizes)

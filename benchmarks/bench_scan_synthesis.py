@@ -4,7 +4,7 @@ a grasp passing the geometric checks and the MuJoCo trial (MANO-capsule hand, ho
 Objects: the GraspXL example's meshes (`../shared/fixtures/graspxl_example`, read in place, when present) and
 scan-like meshes (`pipeline.objects.scan_like`: remeshed to 4 mm edges, 0.5 mm normal noise, open base, three
 holes) of families with thin parts and handles. Baseline (same run): the same families' clean generated meshes.
-Run: `python -m benchmarks.bench_scan_synthesis [--attempts 5] [--scan-like mug_003 pot_006 ...]`.
+Run: `python -m benchmarks.bench_scan_synthesis [--attempts 5] [--scan-like mug_003 pot_006 ...] [--graspxl ROOT]`.
 """
 
 from __future__ import annotations
@@ -58,14 +58,17 @@ def _report(name: str, model: GraspModel, objects: list[GraspObject], settings: 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--attempts", type=int, default=5)
+    parser.add_argument("--retries", type=int, default=SynthSettings.retries, help="retries of a failed attempt")
     parser.add_argument("--scan-like", nargs="+", default=list(SCAN_LIKE))
+    parser.add_argument("--graspxl", type=Path, default=FIXTURE, help="a GraspXL-layout root of real meshes to add "
+                        "(none when it is not a folder)")
     args = parser.parse_args()
     torch.set_num_threads(1)  # as the synthesize stage runs each object
     asset = load_hand(None)
     model, check = GraspModel(asset), TrialCheck(asset, rule="hold")
-    settings = SynthSettings(attempts=args.attempts)
-    real = [load_grasp_object(e.object_id, e.mesh_path) for e in graspxl.find_objects(FIXTURE)[0]] \
-        if FIXTURE.is_dir() else []
+    settings = SynthSettings(attempts=args.attempts, retries=args.retries)
+    real = [load_grasp_object(e.object_id, e.mesh_path) for e in graspxl.find_objects(args.graspxl)[0]] \
+        if args.graspxl.is_dir() else []
     scans = real + [_grasp_object(f"{i}_scan", scan_like(i, 0)) for i in args.scan_like]
     print(f"hand: {asset.name}; {len(real)} GraspXL example meshes, {len(args.scan_like)} scan-like meshes")
     baseline = _report("clean", model, [_grasp_object(i, clean_surface(i, 0)) for i in args.scan_like], settings, check)

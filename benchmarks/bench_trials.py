@@ -47,6 +47,9 @@ def main() -> None:
     args = parser.parse_args()
     hand, cases = load_hand(None), _cases(args.tables, args.collision)
     for kind, group in cases.items():
+        if not group:
+            print(f"{kind:10s} no such objects in {args.collision}")
+            continue
         for name in HANDS:
             fast, _ = _run(TrialRunner(hand, Physics(), Protocol()), group, name)
             slow, _ = _run(TrialRunner(hand, Physics(), Protocol(early_exit=False)), group, name)

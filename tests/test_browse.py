@@ -1,14 +1,12 @@
 """The README's DuckDB and pandas examples run against real tables."""
 
-import re
-
 import duckdb
 import pandas as pd
 import pytest
 
 from pipeline.core import tables
 from pipeline.steps.ingest import ingest
-from tests.conftest import ROOT
+from tests.test_docs import blocks
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +23,7 @@ def table_dir(tmp_path_factory, graspxl_example, open_hand):
 
 
 def _readme_blocks(lang: str) -> list[str]:
-    return re.findall(rf"```{lang}\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+    return [b.code for b in blocks() if b.where.startswith("README.md:") and b.lang == lang]
 
 
 def test_readme_duckdb_queries_run(table_dir, monkeypatch):

@@ -1,4 +1,4 @@
-"""The whole `dvc repro`, at tiny sizes, in a temporary copy of the project."""
+"""The whole `dvc repro`, at tiny sizes, in a temporary copy of the project; then every documented command."""
 
 import json
 import os
@@ -6,9 +6,11 @@ import re
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import datasets
+import mujoco
 import pyarrow.parquet as pq
 import pytest
 import yaml
@@ -16,6 +18,7 @@ import yaml
 from pipeline.model.splits import first_objects
 from tests.conftest import ROOT
 from tests.pipeline.report.test_page import external_loads
+from tests.test_docs import blocks, commands
 
 TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "retries": 1, "steps": 120},
         "render": {"size": 32, "object_views": 4, "heldout_every": 4, "grasp_views": 1, "hand_poses": 4,
@@ -25,8 +28,9 @@ TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "ret
         "ingest": {"test_fraction": 0.7, "val_fraction": 0.0},  # bottle_002 test (validation: tests/pipeline/model)
         "train": {"epochs": 2, "batch_size": 4, "render_size": 16, "photometric_samples": 1, "seeds": [0, 1],
                   "photometric_warmup": 0},  # L_img on in the second epoch
-        "compare": {"resamples": 50}}
+        "compare": {"resamples": 50}, "shards": {"ids": [0, 1]}}
 TINY_INPUT = 32  # every variant's input image edge
+DOCS_GRASP = "bottle_008/mano_dataset_1/1"  # docs/browse.md's example: a test grasp of the default
 
 
 def _copy_project(dest: Path) -> None:
@@ -52,24 +56,43 @@ def _run(args, cwd) -> str:
     return out.stdout + out.stderr
 
 
-@pytest.mark.slow
-def test_dvc_repro_runs_everything_then_skips_everything(tmp_path):
-    _copy_project(tmp_path)
-    params = yaml.safe_load((tmp_path / "params.yaml").read_text())
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory) -> tuple[Path, str]:
+    """A tiny copy of the project after README's `bash setup.sh repro`, its outputs committed: (root, the log)."""
+    if not (Path(sys.prefix) / ".grasplat-installed").is_file():
+        pytest.skip(f"{sys.prefix} is not setup.sh's .venv: `bash setup.sh repro` would install into it")
+    root = tmp_path_factory.mktemp("tiny")
+    _copy_project(root)
+    params = yaml.safe_load((root / "params.yaml").read_text())
     for section, values in TINY.items():
         params[section].update(values)
     params["variants"]["small_cnn"] = {**params["variants"]["full"], "backbone": "small",
                                        "train_objects": 1}  # an added entry, on one of the two training objects
     params["variants"] = {name: {**v, "input_size": TINY_INPUT} for name, v in params["variants"].items()}
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    (tmp_path / "dvc.lock").unlink(missing_ok=True)
-    for args in (["git", "init", "-q"], ["git", "add", "-A"], ["git", "commit", "-qm", "tiny"]):
-        _run(args, tmp_path)
+    (root / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    (root / "dvc.lock").unlink(missing_ok=True)
+    (root / ".venv").symlink_to(sys.prefix)  # setup.sh finds its environment installed and goes on
+    _run(["git", "init", "-q"], root)
+    (root / ".git/info/exclude").write_text(".venv\n")
+    _commit(root, "tiny")
+    log = _run(["bash", "setup.sh", "repro"], root)
+    _commit(root, "repro")
+    return root, log
+
+
+def _commit(root: Path, message: str) -> None:
+    _run(["git", "add", "-A"], root)
+    _run(["git", "commit", "-qm", message], root)
+
+
+@pytest.mark.slow
+def test_dvc_repro_runs_everything_then_skips_everything(tiny):
+    tmp_path, first = tiny
+    assert f"setup: the report is at {tmp_path}/data/report/index.html" in first
     dvc = [sys.executable, "-m", "dvc"]
-    first = _run(dvc + ["repro"], tmp_path)
-    for stage in ("synthesize", "ingest", "render@0", "render_merge", "fit_objects@0", "fit_objects_merge", "fit_hand",
-                  "train@full", "train@schedule_only", "train@small_cnn", "evaluate@full", "evaluate@no_photometric",
-                  "collision", "simulate", "compare", "report"):
+    for stage in ("synthesize", "ingest", "render@0", "render@1", "render_merge", "fit_objects@0", "fit_objects@1",
+                  "fit_objects_merge", "fit_hand", "train@full", "train@schedule_only", "train@small_cnn",
+                  "evaluate@full", "evaluate@no_photometric", "collision", "simulate", "compare", "report"):
         assert f"Running stage '{stage}'" in first
     objects = pq.read_table(tmp_path / "data/tables/objects.parquet")
     assert objects.num_rows == 3 and set(objects.column("source").to_pylist()) == {"embedded"}
@@ -126,8 +149,8 @@ def _check_report(path: Path, objects: int, predictions: bool) -> None:
 
 def _check_plots_and_metrics(root: Path, dvc: list[str]) -> None:
     assert (root / ".dvc/plots_template.html").is_file()  # committed: a clone shows plots without setup.sh
-    _run(dvc + ["plots", "show", "-o", "plots_out"], root)
-    page = (root / "plots_out/index.html").read_text()
+    _run(dvc + ["plots", "show", "-o", str(root.parent / "plots_out")], root)  # outside the work tree
+    page = (root.parent / "plots_out/index.html").read_text()
     markup = re.sub(r"<script[^>]*>.*?</script>", "", page, flags=re.S)
     assert "vegaEmbed(" in page and "<script src" not in page and external_loads(markup) == []
     images = datasets.load_dataset(str(root / "data"), "images", split="train")  # data/README.md's card
@@ -140,3 +163,39 @@ def _check_plots_and_metrics(root: Path, dvc: list[str]) -> None:
         f"metrics/table/{name}.json" for name in ("full", "ground_truth", "mean", "no_photometric", "retrieval",
                                                   "schedule_only")], shown
     assert lines[0].split()[:4] == ["Path", "contact_mano_capsule", "contact_softhand", "hold_mano_capsule"], shown
+
+
+@pytest.mark.slow
+def test_documented_commands_run_on_the_outputs(tiny):
+    root, _ = tiny
+    grasp = next(g["sequence_id"] for g in pq.read_table(root / "data/tables/grasps.parquet").to_pylist()
+                 if g["split"] == "test")
+    start = time.time()
+    for block in commands():
+        RUNNERS[block.lang](_tiny_grasp(block.code, grasp), root)
+    viewer = next(b for b in blocks() if "mujoco.viewer" in b.code)
+    scene = Path(re.search(r"--mjcf=(\S+)", _tiny_grasp(viewer.code, grasp)).group(1))
+    assert scene.stat().st_mtime >= start and mujoco.MjModel.from_xml_path(str(scene)).nbody > 2
+    trials = _run([sys.executable, "-m", "benchmarks.bench_trials", "--frictions", "1.0"], root)  # README's list
+    assert "with early exit" in trials, trials
+    assert _run(["git", "status", "--porcelain"], root) == ""  # no documented command edits a tracked file
+
+
+def _tiny_grasp(code: str, grasp: str) -> str:
+    """code with docs/browse.md's example grasp of the default replaced by a test grasp of the tiny run."""
+    return code.replace(DOCS_GRASP, grasp).replace(DOCS_GRASP.replace("/", "-"), grasp.replace("/", "-"))
+
+
+def _bash(code: str, root: Path) -> None:
+    _run(["bash", "-euo", "pipefail", "-c", code], root)
+
+
+def _python(code: str, root: Path) -> None:
+    _run([sys.executable, "-c", code], root)
+
+
+def _sql(code: str, root: Path) -> None:
+    _run([sys.executable, "-c", "import sys, duckdb; duckdb.sql(sys.argv[1]).fetchall()", code], root)
+
+
+RUNNERS = {"bash": _bash, "python": _python, "sql": _sql}
