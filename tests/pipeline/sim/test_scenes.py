@@ -23,7 +23,8 @@ from pipeline.sim.trial import Protocol, run_trial, sim_warnings
 def family_grasps(open_hand):
     """Per family: (a grasp of one generated object, its collision parts, its depth probe); a short optimisation,
     since a hand at or near the object is what the scenes need, not a grasp that passes."""
-    model, quick, out = GraspModel(open_hand), SynthSettings(attempts=1, retries=0, grasp=GraspSettings(steps=60)), {}
+    quick = SynthSettings(attempts=1, retries=0, min_grasps=0, grasp=GraspSettings(steps=60))  # one try, pass or not
+    model, out = GraspModel(open_hand), {}
     for family in FAMILIES:
         mesh, _ = generate_object(f"{family}_000", seed=0, texture_size=8)
         closed = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
