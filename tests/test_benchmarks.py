@@ -25,7 +25,7 @@ ON_THE_TINY_RUN = {"bench_trials"}  # reads a run's tables: tests/test_pipeline_
 
 def listed() -> list[str]:
     """The benchmark modules README's benchmark block runs."""
-    block = next(b for b in blocks() if b.where.startswith("README.md:") and "benchmarks.bench_" in b.code)
+    block = next(b for b in blocks() if b.document == "README.md" and "benchmarks.bench_" in b.code)
     return re.findall(r"python -m benchmarks\.(\w+)", block.code)
 
 

@@ -23,7 +23,7 @@ def table_dir(tmp_path_factory, graspxl_example, open_hand):
 
 
 def _readme_blocks(lang: str) -> list[str]:
-    return [b.code for b in blocks() if b.where.startswith("README.md:") and b.lang == lang]
+    return [b.code for b in blocks() if b.document == "README.md" and b.lang == lang]
 
 
 def test_readme_duckdb_queries_run(table_dir, monkeypatch):

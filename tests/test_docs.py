@@ -19,12 +19,17 @@ NOT_RUN = re.compile(r"<!-- not run by the tests: (.*?) -->")
 
 @dataclass(frozen=True)
 class Block:
-    """One fenced block: where it is, its language tag, its text and, if it is not run, why."""
+    """One fenced block: its document and first line, its language tag, its text and, if it is not run, why."""
 
-    where: str
+    document: str
+    line: int
     lang: str
     code: str
     not_run: str | None
+
+    @property
+    def where(self) -> str:
+        return f"{self.document}:{self.line}"
 
 
 def documents() -> list[str]:
@@ -41,8 +46,7 @@ def blocks() -> list[Block]:
             before = text[:match.start()].rstrip("\n").rsplit("\n", 1)[-1]
             reason = NOT_RUN.fullmatch(before.strip())
             line = text.count("\n", 0, match.start()) + 1
-            found.append(Block(f"{name}:{line}", match.group(1), match.group(2),
-                               reason.group(1) if reason else None))
+            found.append(Block(name, line, match.group(1), match.group(2), reason.group(1) if reason else None))
     return found
 
 
@@ -62,11 +66,11 @@ def test_markers_sit_on_command_blocks_and_give_a_reason():
     for name in documents():
         text = (ROOT / name).read_text()
         lines = re.findall(r"^<!-- not run by the tests", text, flags=re.M)  # each one right above a fence
-        assert len(lines) == sum(b.where.startswith(f"{name}:") for b in marked), name
+        assert len(lines) == sum(b.document == name for b in marked), name
 
 
 def test_the_commands_cover_every_document():
-    assert {b.where.split(":")[0] for b in commands()} == set(documents())
+    assert {b.document for b in commands()} == set(documents())
 
 
 def test_yaml_blocks_are_valid_variants():
