@@ -150,7 +150,8 @@ simulate:
   metrics_file: metrics/simulate.json
   baselines_from: full          # the mean and retrieval baselines are tried from this variant's predictions
   variants: []                  # variants whose predictions are tried; empty: all
-  hands: [mano_capsule, softhand]
+  hands: [mano_capsule, softhand]  # also shadow, allegro: Menagerie's hands, read from menagerie_root
+  menagerie_root: ""            # a mujoco_menagerie copy (shadow_hand/, wonik_allegro/); needed for shadow, allegro
   save_mjcf: []                 # trials to write as MJCF for mujoco.viewer: "variant/method/grasp_id" or a grasp id
   timestep: 0.004               # s (DexGraspBench's)
   solver: newton                # newton | cg | pgs

@@ -10,16 +10,17 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 from pipeline.core import meshes, tables
 from pipeline.hand import load_hand
-from pipeline.sim.runner import HANDS, MeshDepth, TrialRunner, ground_truth, load_parts
+from pipeline.sim.runner import BUILT_IN_HANDS, MeshDepth, TrialRunner, ground_truth, load_parts
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 
 
-def _cases(tables_dir: Path, collision_dir: Path) -> dict[str, list]:
+def trial_cases(tables_dir: Path, collision_dir: Path) -> dict[str, list]:
     """(grasp, parts, depth) of every ground-truth grasp, split into primitive (hull) and decomposed objects."""
     objects = {o["object_id"]: o for o in tables.read_table(tables_dir / "objects.parquet").to_pylist()}
     rows = {r["object_id"]: r for r in tables.read_table(collision_dir / "collision.parquet").to_pylist()}
@@ -31,6 +32,15 @@ def _cases(tables_dir: Path, collision_dir: Path) -> dict[str, list]:
         out["primitive" if row["method"] == "hull" else "decomposed"].append((g, load_parts(row, Path.cwd()),
                                                                              MeshDepth(mesh)))
     return out
+
+
+def object_groups(cases: dict[str, list], collision_dir: Path) -> Iterator[tuple[str, list]]:
+    """The non-empty (kind, cases) of trial_cases, saying which kind has no objects."""
+    for kind, group in cases.items():
+        if group:
+            yield kind, group
+        else:
+            print(f"{kind:10s} no such objects in {collision_dir}")
 
 
 def _run(runner: TrialRunner, cases: list, hand: str) -> tuple[float, list]:
@@ -45,12 +55,9 @@ def main() -> None:
     parser.add_argument("--collision", type=Path, default=Path("data/collision"))
     parser.add_argument("--frictions", type=float, nargs="+", default=[0.5, 1.0, 1.5, 2.0, 3.0])
     args = parser.parse_args()
-    hand, cases = load_hand(None), _cases(args.tables, args.collision)
-    for kind, group in cases.items():
-        if not group:
-            print(f"{kind:10s} no such objects in {args.collision}")
-            continue
-        for name in HANDS:
+    hand, cases = load_hand(None), trial_cases(args.tables, args.collision)
+    for kind, group in object_groups(cases, args.collision):
+        for name in BUILT_IN_HANDS:
             fast, _ = _run(TrialRunner(hand, Physics(), Protocol()), group, name)
             slow, _ = _run(TrialRunner(hand, Physics(), Protocol(early_exit=False)), group, name)
             print(f"{kind:10s} {name:12s} {len(group):3d} trials: {fast:6.1f}/s with early exit, "
@@ -58,7 +65,7 @@ def main() -> None:
     everything = cases["primitive"] + cases["decomposed"]
     for friction in args.frictions:
         runner = TrialRunner(hand, dataclasses.replace(Physics(), friction=friction), Protocol())
-        for name in HANDS:
+        for name in BUILT_IN_HANDS:
             results = _run(runner, everything, name)[1]
             contact = sum(r.contact_success for r in results) / len(results)
             hold = sum(r.hold_success for r in results) / len(results)

@@ -1,5 +1,6 @@
 """Grasp trials in MuJoCo: the dataset's grasps and every variant's (and the baselines') predictions, with the
-MANO-capsule and the SoftHand-like hands; writes the trials table and grasp accuracy per variant, hand, split."""
+MANO-capsule and the SoftHand-like hands (and Menagerie's Shadow and Allegro hands, given a menagerie root);
+writes the trials table and grasp accuracy per variant, hand, split."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from pipeline.hand import HandAssetError, load_hand
 from pipeline.sim.runner import from_predictions, ground_truth
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
-from pipeline.steps.simulate import accuracy, saved_scenes, simulate
+from pipeline.steps.simulate import accuracy, robot_root, saved_scenes, simulate
 
 log = logging.getLogger("grasplat.simulate")
 OUTPUTS = {"trials.parquet", "mjcf"}  # the stage's output set in simulate.out_dir (mjcf/ on request)
@@ -44,6 +45,7 @@ def main(argv: list[str] | None = None) -> None:
                          f"{section.baselines_from!r} must name variants of params.yaml, baselines_from among "
                          f"them (variants: {', '.join(params['variants'])})")
     try:
+        menagerie = robot_root(section.hands, section.menagerie_root)
         atomic.check_own_folder(section.out_dir, OUTPUTS)
     except ValueError as exc:
         raise failure("simulate", exc) from None
@@ -69,7 +71,7 @@ def main(argv: list[str] | None = None) -> None:
     except ValueError as exc:
         raise failure("simulate", exc) from None
     trials = simulate(objects, collision, tests, asset, physics, protocol, base, tuple(section.hands),
-                      workers=section.workers)
+                      workers=section.workers, menagerie_root=menagerie)
     write_trials(section.out_dir, trials, scenes)
     result = accuracy(trials)
     atomic.write_text(section.metrics_file, json.dumps(result, indent=2, sort_keys=True) + "\n")

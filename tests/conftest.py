@@ -1,4 +1,5 @@
-"""Shared fixtures: the project root, the GraspXL example beside the checkout, and the open hand."""
+"""Shared fixtures: the project root, the GraspXL example and Menagerie's hands beside the checkout, and the open
+hand."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 GRASPXL_EXAMPLE = ROOT.parent / "shared" / "fixtures" / "graspxl_example"
+MENAGERIE = ROOT.parent / "shared" / "fixtures" / "menagerie"
 
 
 @pytest.fixture(scope="session")
@@ -16,6 +18,14 @@ def graspxl_example() -> Path:
     if not GRASPXL_EXAMPLE.is_dir():
         pytest.skip(f"GraspXL example not found at {GRASPXL_EXAMPLE}")
     return GRASPXL_EXAMPLE
+
+
+@pytest.fixture(scope="session")
+def menagerie() -> Path:
+    """MuJoCo Menagerie's Shadow and Allegro hands (read in place)."""
+    if not (MENAGERIE / "shadow_hand").is_dir():
+        pytest.skip(f"Menagerie's hands not found at {MENAGERIE}")
+    return MENAGERIE
 
 
 @pytest.fixture(scope="session")

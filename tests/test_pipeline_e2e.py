@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from pipeline.model.splits import first_objects
-from tests.conftest import ROOT
+from tests.conftest import MENAGERIE, ROOT
 from tests.pipeline.report.test_page import external_loads
 from tests.test_docs import blocks, commands
 
@@ -31,6 +31,7 @@ TINY = {"synthesize": {"num_objects": 3, "texture_size": 32, "attempts": 2, "ret
         "compare": {"resamples": 50}, "shards": {"ids": [0, 1]}}
 TINY_INPUT = 32  # every variant's input image edge
 DOCS_GRASP = "bottle_008/mano_dataset_1/1"  # docs/browse.md's example: a test grasp of the default
+DOCS_MENAGERIE = "$HOME/mujoco_menagerie"  # docs/browse.md's Menagerie copy
 
 
 def _copy_project(dest: Path) -> None:
@@ -172,18 +173,27 @@ def test_documented_commands_run_on_the_outputs(tiny):
                  if g["split"] == "test")
     start = time.time()
     for block in commands():
+        if "grasplat_robot_trials" in block.code and not MENAGERIE.is_dir():
+            continue  # docs/browse.md's robot-hand trials need Menagerie's hands
         RUNNERS[block.lang](_tiny_grasp(block.code, grasp), root)
     viewer = next(b for b in blocks() if "mujoco.viewer" in b.code)
     scene = Path(re.search(r"--mjcf=(\S+)", _tiny_grasp(viewer.code, grasp)).group(1))
     assert scene.stat().st_mtime >= start and mujoco.MjModel.from_xml_path(str(scene)).nbody > 2
     trials = _run([sys.executable, "-m", "benchmarks.bench_trials", "--frictions", "1.0"], root)  # README's list
     assert "with early exit" in trials, trials
+    if MENAGERIE.is_dir():
+        robots = _run([sys.executable, "-m", "benchmarks.bench_robot_trials", "--menagerie", str(MENAGERIE)], root)
+        assert "compiling per grasp (baseline)" in robots and "allegro" in robots, robots
+        shown = pq.read_table("/tmp/grasplat_robot_trials/trials.parquet").column("hand").to_pylist()
+        assert {"shadow", "allegro"} <= set(shown)
     assert _run(["git", "status", "--porcelain"], root) == ""  # no documented command edits a tracked file
 
 
 def _tiny_grasp(code: str, grasp: str) -> str:
-    """code with docs/browse.md's example grasp of the default replaced by a test grasp of the tiny run."""
-    return code.replace(DOCS_GRASP, grasp).replace(DOCS_GRASP.replace("/", "-"), grasp.replace("/", "-"))
+    """code with docs/browse.md's example grasp of the default replaced by a test grasp of the tiny run, and its
+    Menagerie copy by the shared one."""
+    code = code.replace(DOCS_GRASP, grasp).replace(DOCS_GRASP.replace("/", "-"), grasp.replace("/", "-"))
+    return code.replace(DOCS_MENAGERIE, str(MENAGERIE))
 
 
 def _bash(code: str, root: Path) -> None:

@@ -203,7 +203,8 @@ class Simulate:
     metrics_file: Path
     baselines_from: str
     variants: list[str]
-    hands: Annotated[list[Literal["mano_capsule", "softhand"]], NonEmpty()]
+    hands: Annotated[list[Literal["mano_capsule", "softhand", "shadow", "allegro"]], NonEmpty()]
+    menagerie_root: str
     save_mjcf: list[str]
     timestep: Positive
     solver: Literal["newton", "cg", "pgs"]

@@ -20,7 +20,7 @@ import pyarrow.parquet as pq
 from pipeline.core import atomic
 from pipeline.core.ids import is_safe_id
 
-SCHEMA_VERSION = "1.5"  # 1.5: grasps.tip_distance and max_penetration; 1.4: PNGs packed in view_images
+SCHEMA_VERSION = "1.6"  # 1.6: trials.retarget_residual_m; 1.5: grasps.tip_distance and max_penetration
 
 
 def vec(n: int) -> pa.DataType:
@@ -253,7 +253,7 @@ TRIALS = _schema("trials", "One row per simulated grasp trial (MuJoCo): a hand m
     _f("method", pa.string(), "model | mean | retrieval | ground_truth"),
     _f("seed", pa.int32(), "training seed of the model's prediction; the first seed for the baselines, -1 for "
        "ground truth"),
-    _f("hand", pa.string(), "mano_capsule | softhand"),
+    _f("hand", pa.string(), "mano_capsule | softhand | shadow | allegro (MuJoCo Menagerie's, retargeted)"),
     _f("grasp_id", pa.string(), "sequence_id of the grasp"),
     _f("object_id", pa.string(), "object grasped"),
     _f("split", pa.string(), "train | val | test | zeroshot"),
@@ -270,6 +270,8 @@ TRIALS = _schema("trials", "One row per simulated grasp trial (MuJoCo): a hand m
        "hold was run", "m"),
     _f("rotation_deg", vec(6), "object rotation per hold direction; NaN when no hold was run", "deg"),
     _f("sim_seconds", pa.float32(), "simulated time of the trial", "s"),
+    _f("retarget_residual_m", pa.float32(), "robot hands: median over fingertips of the retargeted tip's distance "
+       "to MANO's; NaN for the MANO-capsule and SoftHand-like hands", "m"),
 ], ["variant", "method", "seed", "hand", "grasp_id"])
 
 REJECTS = _schema("rejects", "Inputs that were not ingested, with the reason; everything else was.", [

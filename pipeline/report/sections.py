@@ -20,6 +20,13 @@ PAPER_TABLE_I = [  # method, grasp accuracy %, MJE cm, RRE deg, translation cm, 
     ("GraspLAT, w/o L_pose and L_transl", 60.1, 1.66, 15.18, 5.60, 62.9, 0.38),
 ]
 HANDS = ("softhand", "mano_capsule")
+ROBOT_HANDS = {"shadow": "Shadow Hand", "allegro": "Allegro Hand"}  # shown when the run tried them
+
+
+def robot_hands(simulate: dict) -> list[str]:
+    """The Menagerie hands that the simulate metrics (keys variant/method/hand/split) have trials of."""
+    tried = {key.split("/")[2] for key in simulate}
+    return [hand for hand in ROBOT_HANDS if hand in tried]
 
 
 def dataset_section(objects: list[dict], grasps: list[dict], views: list[dict],
@@ -131,7 +138,8 @@ def _spread(result: dict, name: str) -> str | None:
 def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) -> list[list[object]]:
     """Table I of this run: per variant and baseline (and ground truth), grasp accuracy under both rules and both
     hands on the test split with Wilson intervals (pooled over seeds), MJE, RRE and translation error (mean and
-    sd over seeds), zero-shot accuracy and inference (ms)."""
+    sd over seeds), zero-shot accuracy and inference (ms), then both rules with each robot hand tried."""
+    robots = robot_hands(simulate)
     entries = [(f"{v} (model)", v, "model") for v in metrics]
     entries += [(f"{m} grasp (baseline)", baselines_from, m) for m in ("mean", "retrieval")
                 if baselines_from in metrics]
@@ -142,13 +150,15 @@ def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) 
         rates = [_rate(simulate, f"{variant}/{method}/{hand}/test", rule) for hand in HANDS
                  for rule in ("contact", "hold")]
         times = [v for k, v in m.get("inference_s_per_image_median", {}).items() if k.startswith("test/")]
+        robot_rates = [_rate(simulate, f"{variant}/{method}/{hand}/test", rule) for hand in robots
+                       for rule in ("contact", "hold")]
         rows.append([label, *rates, *(_spread(result, e) for e in ("mje_cm", "rre_deg", "transl_cm")),
                      _rate(simulate, f"{variant}/{method}/softhand/zeroshot", "contact"),
-                     1000.0 * float(np.median(times)) if times and method == "model" else None])
-    gt = [_rate(simulate, f"ground_truth/ground_truth/{hand}/test", rule) for hand in HANDS
+                     1000.0 * float(np.median(times)) if times and method == "model" else None, *robot_rates])
+    gt = [_rate(simulate, f"ground_truth/ground_truth/{hand}/test", rule) for hand in (*HANDS, *robots)
           for rule in ("contact", "hold")]
-    rows.append(["ground truth (ceiling)", *gt, 0.0, 0.0, 0.0,
-                 _rate(simulate, "ground_truth/ground_truth/softhand/zeroshot", "contact"), None])
+    rows.append(["ground truth (ceiling)", *gt[:4], 0.0, 0.0, 0.0,
+                 _rate(simulate, "ground_truth/ground_truth/softhand/zeroshot", "contact"), None, *gt[4:]])
     return rows
 
 
@@ -227,12 +237,18 @@ TABLE_I_HEADER = ["method", "grasp accuracy: contact rule % *", "MJE (cm) *", "R
                   "MANO-capsule: contact rule %", "MANO-capsule: hold rule %"]
 
 
+def table_one_header(robots: list[str]) -> list[str]:
+    """TABLE_I_HEADER, then both rules' columns of each robot hand tried."""
+    return TABLE_I_HEADER + [f"{ROBOT_HANDS[hand]}: {rule} rule %" for hand in robots for rule in ("contact", "hold")]
+
+
 def table_one_rows(ours: list[list[object]]) -> list[list[object]]:
-    """The paper's published rows, then this run's (results_rows), in TABLE_I_HEADER's columns: the columns
-    both have first (starred), this run's other hand and rule after."""
-    paper = [[f"paper: {name}", acc, mje, rre, tr, ycb, 1000.0 * t, None, None, None]
+    """The paper's published rows, then this run's (results_rows), in table_one_header's columns: the columns
+    both have first (starred), this run's other hands and rules after."""
+    extra = len(ours[0]) - 10 if ours else 0
+    paper = [[f"paper: {name}", acc, mje, rre, tr, ycb, 1000.0 * t, None, None, None, *[None] * extra]
              for name, acc, mje, rre, tr, ycb, t in PAPER_TABLE_I]
-    run = [[f"this run: {r[0]}", r[1], r[5], r[6], r[7], r[8], r[9], r[2], r[3], r[4]] for r in ours]
+    run = [[f"this run: {r[0]}", r[1], r[5], r[6], r[7], r[8], r[9], r[2], r[3], r[4], *r[10:]] for r in ours]
     return paper + run
 
 
@@ -242,7 +258,7 @@ def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: st
     shown = {v: m for v, m in metrics.items() if not table1 or v in table1.get("variants", metrics)}
     rows = table_one_rows(results_rows(shown, simulate, baselines_from))
     return ("<h3>Table I: the paper's published rows and this run's (test split)</h3>"
-            + table(TABLE_I_HEADER, rows, digits=2)
+            + table(table_one_header(robot_hands(simulate)), rows, digits=2)
             + "<p class=\"note\">Starred columns are measured the same way in kind, not on the same data: the paper "
               "used 5,849 GraspXL objects, 512-pixel images, DINOv2, IsaacGym and the QB SoftHand; this run uses "
               "the embedded default (or the study), MuJoCo and a SoftHand-like hand, so no paper number can be "
@@ -259,7 +275,7 @@ def simulation_section(trials: list[dict], snapshots: list[tuple[np.ndarray, str
     counts = Counter((f"{t['variant']}/{t['method']}", t["hand"], t["failure"] or "success")
                      for t in trials if t["split"] == "test")
     out = []
-    for hand in HANDS:
+    for hand in (*HANDS, *ROBOT_HANDS):
         rows = [{"method": m, "trials": n, "outcome": o} for (m, h, o), n in sorted(counts.items()) if h == hand]
         if rows:
             out.append(f"<figure>{charts.stacked_bars(rows, 'method', 'trials', 'outcome', hand)}</figure>")

@@ -20,11 +20,14 @@ from pipeline.hand.asset import HandAsset
 from pipeline.hand.frames import to_object
 from pipeline.sim.capsule_hand import capsule_hand, palm_side
 from pipeline.sim.collision import read_parts
+from pipeline.sim.robot_rig import RobotRig
+from pipeline.sim.robots import ROBOTS
 from pipeline.sim.scene import Physics, add_capsule_hand, add_object, capsule_control, new_spec
 from pipeline.sim.softhand import SoftHandSettings, add_softhand, softhand_control, softhand_pose
 from pipeline.sim.trial import HandControl, Protocol, TrialResult, deepest_contact, geom_owners, run_trial
 
-HANDS = ("mano_capsule", "softhand")
+BUILT_IN_HANDS = ("mano_capsule", "softhand")  # hands that need no model files
+HANDS = (*BUILT_IN_HANDS, *ROBOTS)  # and Menagerie's, read from a menagerie root
 
 
 @dataclass(frozen=True)
@@ -91,9 +94,10 @@ class TrialRunner:
     """Poses hands with one hand layer and runs the trials of grasps on one object at a time."""
 
     def __init__(self, asset: HandAsset, physics: Physics, protocol: Protocol,
-                 softhand: SoftHandSettings = SoftHandSettings()) -> None:
+                 softhand: SoftHandSettings = SoftHandSettings(), menagerie_root: Path | None = None) -> None:
         self.layer = HandLayer(asset)
-        self.softhand = softhand
+        self.softhand, self.menagerie_root = softhand, menagerie_root
+        self.rigs: dict[str, RobotRig] = {}
         self.owner = asset.weights.argmax(1)
         self.physics, self.protocol = physics, protocol
         with torch.no_grad():
@@ -140,20 +144,38 @@ class TrialRunner:
                 break
         return spec, model
 
-    def trial(self, g: GraspToTest, parts: list, depth_of: MeshDepth, hand: str = "mano_capsule") -> TrialResult:
-        """The trial of g with hand (mano_capsule | softhand); a non-finite grasp is a failed trial, not an error.
+    def robot_placed(self, g: GraspToTest, parts: list, hand: str) -> tuple[mujoco.MjModel, HandControl, np.ndarray]:
+        """The scene of g with a Menagerie hand retargeted to it, its control and fingertip residuals [F] (m)."""
+        if hand not in self.rigs:
+            if self.menagerie_root is None:
+                raise ValueError(f"the {hand} hand needs simulate.menagerie_root (a copy of mujoco_menagerie)")
+            self.rigs[hand] = RobotRig(self.menagerie_root, ROBOTS[hand], self.physics, self.protocol)
+        joints21 = self.posed(g)[0]
+        position, frame = softhand_pose(joints21, self.side, 0.0)
+        return self.rigs[hand].placed(joints21, position, frame, parts)
 
-        The MANO-capsule hand's penetration is its mesh's depth in the object; the SoftHand's, its geoms'."""
+    def trial(self, g: GraspToTest, parts: list, depth_of: MeshDepth, hand: str = "mano_capsule") -> TrialResult:
+        """The trial of g with hand (one of HANDS); a non-finite grasp is a failed trial, not an error.
+
+        The MANO-capsule hand's penetration is its mesh's depth in the object; the other hands', their geoms'.
+        A robot hand's result records its median fingertip retargeting residual."""
         values = np.concatenate([g.hand_rot, g.hand_pose, g.betas, g.hand_trans])
         if not np.isfinite(values).all():
             return TrialResult.invalid("nan_prediction")
+        if hand in ROBOTS:
+            model, control, residual = self.robot_placed(g, parts, hand)
+            result = run_trial(model, control, self.protocol)
+            result.retarget_residual_m = float(np.median(residual))
+            return result
         posed = None if hand == "softhand" else self.posed(g)
         model, control = self.model_and_control(g, parts, hand, posed)
         return run_trial(model, control, self.protocol, None if posed is None else depth_of(posed[1]))
 
     def model_and_control(self, g: GraspToTest, parts: list, hand: str, posed: tuple | None = None
                           ) -> tuple[mujoco.MjModel, HandControl]:
-        """The compiled scene of g with hand (mano_capsule | softhand) and how a trial drives that hand."""
+        """The compiled scene of g with hand (one of HANDS) and how a trial drives that hand."""
+        if hand in ROBOTS:
+            return self.robot_placed(g, parts, hand)[:2]
         if hand == "softhand":
             model = self.softhand_placed(g, parts)[1]
             return model, softhand_control(model)

@@ -40,6 +40,12 @@ def new_spec(physics: Physics) -> mujoco.MjSpec:
     """An empty scene: no gravity (trials add forces themselves), the solver and cone of physics."""
     spec = mujoco.MjSpec()
     spec.compiler.degree = False  # MjSpec reads angles (joint ranges) in degrees unless told
+    configure(spec, physics)
+    return spec
+
+
+def configure(spec: mujoco.MjSpec, physics: Physics) -> None:
+    """A scene's options: no gravity (trials add forces themselves), the timestep, solver and cone of physics."""
     spec.option.timestep = physics.timestep
     spec.option.gravity = [0.0, 0.0, 0.0]
     spec.option.solver = {"newton": mujoco.mjtSolver.mjSOL_NEWTON, "cg": mujoco.mjtSolver.mjSOL_CG,
@@ -49,7 +55,6 @@ def new_spec(physics: Physics) -> mujoco.MjSpec:
         spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_MULTICCD
     spec.option.cone = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC,
                         "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}[physics.cone]
-    return spec
 
 
 def contact(physics: Physics, hand: bool) -> dict:

@@ -44,6 +44,7 @@ class HandControl:
     open_qpos: np.ndarray  # [J] their angles at the pre-grasp
     open_ctrl: np.ndarray  # [nu]
     closed_ctrl: np.ndarray  # [nu]
+    grasp_qpos: np.ndarray | None = None  # [J] the finger joints at the grasp (None: the model's qpos0)
 
 
 @dataclass
@@ -58,6 +59,7 @@ class TrialResult:
     displacement: list = field(default_factory=list)  # m per direction
     rotation_deg: list = field(default_factory=list)
     sim_seconds: float = 0.0
+    retarget_residual_m: float = float("nan")  # median fingertip distance to MANO's (robot hands only)
 
     @staticmethod
     def invalid(failure: str, penetration: float = float("nan")) -> "TrialResult":
@@ -108,11 +110,14 @@ def _rotation_deg(q0: np.ndarray, q1: np.ndarray) -> float:
 def run_trial(model: mujoco.MjModel, hand: HandControl, protocol: Protocol,
               penetration: float | None = None) -> TrialResult:
     """One trial of the compiled scene (hand fixed, object free at its start, the hand's joints at the grasp's
-    pose when qpos is 0): penetration check at the grasp, then from the pre-grasp close, squeeze and hold.
+    pose: hand.grasp_qpos, or qpos0): penetration check at the grasp, then from the pre-grasp close, squeeze and
+    hold.
 
     penetration, when given, is the hand's measured depth in the object (e.g. of its mesh), used instead of the
     simulated geoms' deepest contact."""
     data = mujoco.MjData(model)
+    if hand.grasp_qpos is not None:
+        data.qpos[hand.qpos_index] = hand.grasp_qpos
     owners = geom_owners(model)
     mujoco.mj_forward(model, data)
     depth = penetration if penetration is not None else deepest_contact(model, data, owners)

@@ -163,7 +163,6 @@ def table1(predictions: dict[str, list[dict]], trials: list[dict], reference: st
 
 
 ROW_ERRORS = ("mje_cm", "rre_deg", "transl_cm")
-HANDS = ("mano_capsule", "softhand")
 
 
 def table_rows(result: dict, predictions: dict[str, list[dict]], baselines_from: str) -> dict[str, dict]:

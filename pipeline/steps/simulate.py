@@ -11,7 +11,8 @@ from pipeline.core import meshes, tables
 from pipeline.core.executor import map_ordered
 from pipeline.core.stats import wilson
 from pipeline.hand.asset import HandAsset
-from pipeline.sim.runner import HANDS, GraspToTest, MeshDepth, TrialRunner, load_parts, scene_xml
+from pipeline.sim.robots import ROBOTS, load_spec
+from pipeline.sim.runner import BUILT_IN_HANDS, GraspToTest, MeshDepth, TrialRunner, load_parts, scene_xml
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import DIRECTIONS, FINGER_NAMES, Protocol, TrialResult
 
@@ -25,7 +26,8 @@ def trial_row(g: GraspToTest, hand: str, r: TrialResult) -> dict:
             "failure": r.failure, "fingers_touching": sum(r.contacts.get(f, False) for f in FINGER_NAMES),
             **{f"touch_{f}": bool(r.contacts.get(f, False)) for f in FINGER_NAMES},
             "penetration_m": r.penetration, "displacement_m": r.displacement or nan6,
-            "rotation_deg": r.rotation_deg or nan6, "sim_seconds": r.sim_seconds}
+            "rotation_deg": r.rotation_deg or nan6, "sim_seconds": r.sim_seconds,
+            "retarget_residual_m": r.retarget_residual_m}
 
 
 def trials_table(rows: list[dict]) -> pa.Table:
@@ -35,8 +37,10 @@ def trials_table(rows: list[dict]) -> pa.Table:
 _WORKER: dict = {}
 
 
-def _init_worker(asset: HandAsset, physics: Physics, protocol: Protocol, hands: tuple, base: Path) -> None:
-    _WORKER.update(runner=TrialRunner(asset, physics, protocol), hands=hands, base=base)
+def _init_worker(asset: HandAsset, physics: Physics, protocol: Protocol, hands: tuple, base: Path,
+                 menagerie_root: Path | None) -> None:
+    _WORKER.update(runner=TrialRunner(asset, physics, protocol, menagerie_root=menagerie_root), hands=hands,
+                   base=base)
 
 
 def _object_task(job: tuple) -> list[dict]:
@@ -61,18 +65,31 @@ def _trial(runner: TrialRunner, g: GraspToTest, parts, depth: MeshDepth, hand: s
 
 
 def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], asset: HandAsset, physics: Physics,
-             protocol: Protocol, base: Path, hands: tuple[str, ...] = HANDS, workers: int = 1) -> pa.Table:
-    """The trials table of every grasp to test, with each hand, whose object has collision parts; one object
-    per task."""
+             protocol: Protocol, base: Path, hands: tuple[str, ...] = BUILT_IN_HANDS, workers: int = 1,
+             menagerie_root: Path | None = None) -> pa.Table:
+    """The trials table of every grasp to test, with each hand (Menagerie's read from menagerie_root), whose
+    object has collision parts; one object per task."""
     parts = {r["object_id"]: r for r in collision.to_pylist()}
     jobs = []
     for obj in objects.to_pylist():
         mine = [g for g in tests if g.object_id == obj["object_id"]]
         if mine and obj["object_id"] in parts:
             jobs.append((obj, parts[obj["object_id"]], mine))
-    rows = map_ordered(_object_task, jobs, workers, _init_worker, (asset, physics, protocol, tuple(hands), base),
-                       desc="simulate")
+    rows = map_ordered(_object_task, jobs, workers, _init_worker,
+                       (asset, physics, protocol, tuple(hands), base, menagerie_root), desc="simulate")
     return trials_table([r for chunk in rows for r in chunk])
+
+
+def robot_root(hands: list[str], root: str) -> Path | None:
+    """The Menagerie copy that the robot hands among hands are read from, each model checked (None: no robot
+    hand); a ValueError names what is missing."""
+    robots = [h for h in hands if h in ROBOTS]
+    if robots and not root:
+        raise ValueError(f"simulate.hands names {', '.join(robots)}, which needs simulate.menagerie_root: a copy "
+                         "of mujoco_menagerie")
+    for name in robots:
+        load_spec(Path(root), ROBOTS[name])
+    return Path(root) if robots else None
 
 
 def accuracy(trials: pa.Table) -> dict:
@@ -94,7 +111,7 @@ def accuracy(trials: pa.Table) -> dict:
 def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table, collision: pa.Table,
                  asset: HandAsset, physics: Physics, protocol: Protocol, base: Path) -> list[tuple[str, str]]:
     """(file name, MJCF, {relative path: bytes} of the files it references) of each wanted trial, named
-    "variant/method/grasp_id" or a bare grasp id (its ground-truth grasp), with every hand."""
+    "variant/method/grasp_id" or a bare grasp id (its ground-truth grasp), with each built-in hand."""
     runner = TrialRunner(asset, physics, protocol)
     parts = {r["object_id"]: r for r in collision.to_pylist()}
     rows = {r["object_id"]: r for r in objects.to_pylist()}
@@ -109,7 +126,7 @@ def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table,
             raise ValueError(f"no trial {key!r} to save: give variant/method/grasp_id or a grasp id, one of "
                              f"{len(by_key)} such as {some}")
         visual = meshes.load_object_mesh(rows[g.object_id], base)
-        for hand in HANDS:
+        for hand in BUILT_IN_HANDS:
             stem = f"{g.variant}-{g.method}-{g.grasp_id}-{hand}".replace("/", "-")
             xml, files = scene_xml(runner, g, load_parts(parts[g.object_id], base), hand, visual, f"{stem}_files")
             out.append((f"{stem}.xml", xml, {f"{stem}_files/{name}": data for name, data in files.items()}))

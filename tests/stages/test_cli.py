@@ -109,9 +109,12 @@ MALFORMED = [  # stage, override, exit status, the start of its one line
     ("ingest", "ingest.graspxl_convention=sideways", 2, "error: ingest.graspxl_convention must be one of original"),
     ("synthesize", "synthesize.families=[]", 2, "error: synthesize.families must name at least one item, not []"),
     ("synthesize", "synthesize.simulated_check=maybe", 2, "error: synthesize.simulated_check must be one of hold"),
-    ("simulate", "simulate.hands=[shadow]", 2, "error: simulate.hands[0] must be one of mano_capsule, softhand"),
+    ("simulate", "simulate.hands=[barrett]", 2, "error: simulate.hands[0] must be one of mano_capsule, softhand, "
+     "shadow, allegro"),
     ("simulate", "simulate.hands=[]", 2, "error: simulate.hands must name at least one item, not []"),
     ("simulate", "simulate.variants=[nosuch]", 1, "simulate failed: simulate.variants ['nosuch'] and baselines_from"),
+    ("simulate", "simulate.hands=[shadow]", 1, "simulate failed: simulate.hands names shadow, which needs "
+     "simulate.menagerie_root"),
     ("render", "shards.ids=[1]", 2, "error: shards.ids must be 0 .. count-1 in order"),
     ("render", "nosuch.key=1", 2, "error: unknown parameter 'nosuch.key' (sections: collision, compare, compute"),
     ("render", "render.nokey=1", 2, "error: unknown parameter 'render.nokey' (known here: fov_deg, grasp_views"),
@@ -128,6 +131,14 @@ def test_each_malformed_value_exits_with_one_line_naming_its_key(stage, override
     monkeypatch.chdir(ROOT)
     code, line = _exit_line(stage, override, capsys=capsys)
     assert code == status and line.startswith(start), (code, line)
+
+
+def test_a_menagerie_root_without_the_hand_names_the_file_it_looked_for(capsys, monkeypatch, tmp_path):
+    monkeypatch.chdir(ROOT)
+    code, line = _exit_line("simulate", "simulate.hands=[allegro]", f"simulate.menagerie_root={tmp_path}",
+                            capsys=capsys)
+    assert code == 1 and line.startswith(f"simulate failed: {tmp_path}/wonik_allegro/right_hand.xml: no allegro "
+                                         "hand model here; set simulate.menagerie_root"), line
 
 
 @pytest.mark.parametrize("stage", [s for s in STAGES if s in config.SECTIONS and s not in config.MAPPINGS])

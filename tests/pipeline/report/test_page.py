@@ -108,3 +108,19 @@ def test_table_one_puts_the_paper_s_rows_beside_this_run_s_in_the_shared_columns
     assert rows[2] == ["paper: GraspLAT (ours)", 61.4, 1.58, 15.15, 5.23, 63.2, 380.0, None, None, None]
     assert rows[-1] == ["this run: full (model)", "50 [15, 85] n=4", "4.00 ± 0.50", "40.00", "5.00 ± 0.25",
                         "40 [10, 80] n=5", 20.0, "25 [5, 70] n=4", "60 [30, 85] n=4", "20 [5, 50] n=4"]
+
+
+def test_table_one_gains_both_rules_of_each_robot_hand_the_run_tried():
+    metrics = {"full": {"results": {}, "inference_s_per_image_median": {}}}
+    rate = {"contact_rate": 0.5, "contact_low": 0.15, "contact_high": 0.85, "hold_rate": 0.25, "hold_low": 0.05,
+            "hold_high": 0.7, "trials": 4}
+    simulate = {f"{m}/{h}/test": rate for m in ("full/model", "ground_truth/ground_truth")
+                for h in (*sections.HANDS, "shadow")}
+    assert sections.robot_hands(simulate) == ["shadow"] and sections.robot_hands({}) == []
+    html = sections.results_section(metrics, simulate, "full")
+    header = sections.table_one_header(["shadow"])
+    assert header[-2:] == ["Shadow Hand: contact rule %", "Shadow Hand: hold rule %"]
+    assert all(f"<th>{h}</th>" in html for h in header[-2:]) and "Allegro" not in html
+    rows = sections.table_one_rows(sections.results_rows(metrics, simulate, "full"))
+    assert {len(r) for r in rows} == {len(header)}
+    assert rows[-1][-2:] == ["50 [15, 85] n=4", "25 [5, 70] n=4"] and rows[0][-2:] == [None, None]

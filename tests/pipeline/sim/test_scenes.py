@@ -1,5 +1,6 @@
-"""MuJoCo scene hygiene, as mujoco_menagerie's model tests check it: every hand with an object of every generated
-family compiles and steps under control noise without a MuJoCo warning, and a trial that warns is not scored."""
+"""MuJoCo scene hygiene, as mujoco_menagerie's model tests check it: every hand (Menagerie's too) with an object of
+every generated family compiles and steps under control noise without a MuJoCo warning, and a trial that warns is
+not scored."""
 
 import dataclasses
 
@@ -14,6 +15,7 @@ from pipeline.grasp.synthesize import SynthSettings, final_tries, synthesize_gra
 from pipeline.objects.catalog import generate_object
 from pipeline.objects.families import FAMILIES
 from pipeline.sim.collision import DecompositionSettings, decompose
+from pipeline.sim.robots import ROBOTS
 from pipeline.sim.runner import HANDS, GraspToTest, MeshDepth, TrialRunner
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol, run_trial, sim_warnings
@@ -39,8 +41,9 @@ def family_grasps(open_hand):
 
 
 @pytest.mark.parametrize("hand", HANDS)
-def test_every_hand_and_family_steps_without_warnings(family_grasps, open_hand, hand):
-    runner, rng = TrialRunner(open_hand, Physics(), Protocol()), np.random.default_rng(0)
+def test_every_hand_and_family_steps_without_warnings(family_grasps, open_hand, hand, request):
+    root = request.getfixturevalue("menagerie") if hand in ROBOTS else None
+    runner, rng = TrialRunner(open_hand, Physics(), Protocol(), menagerie_root=root), np.random.default_rng(0)
     for family, (g, parts, depth) in family_grasps.items():
         model, _ = runner.model_and_control(g, parts, hand)
         data = mujoco.MjData(model)

@@ -3,10 +3,12 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+import pytest
 from scipy.spatial.transform import Rotation
 
 from pipeline.core import meshes
 from pipeline.sim.capsule_hand import palm_normal
+from pipeline.sim.robots import ROBOTS, hinge_joints
 from pipeline.sim.runner import TrialRunner, ground_truth, scene_xml
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
@@ -54,3 +56,26 @@ def test_a_saved_scene_loads_in_mujoco_with_the_textured_mesh(box_grasps, open_h
         (tmp_path / f"{hand}.xml").write_text(xml)
         model = mujoco.MjModel.from_xml_path(str(tmp_path / f"{hand}.xml"))
         assert model.ntex == 1 and model.geom("visual").contype == 0
+
+
+def test_robot_hands_try_the_ground_truth_grasps_from_their_retargeted_pose(box_grasps, open_hand, menagerie):
+    """Each Menagerie hand starts its trial at the retargeted joint angles (not the model's reference pose),
+    inside its joint limits, and records a fingertip residual under a centimetre."""
+    _, t, parts, depth = box_grasps
+    runner = TrialRunner(open_hand, Physics(), Protocol(), menagerie_root=menagerie)
+    for hand in ROBOTS:
+        g = ground_truth(t.grasps)[0]
+        model, control = runner.model_and_control(g, parts, hand)
+        low, high = model.jnt_range[hinge_joints(model)].T
+        assert ((low - 1e-9 <= control.grasp_qpos) & (control.grasp_qpos <= high + 1e-9)).all()
+        assert ((low - 1e-9 <= control.open_qpos) & (control.open_qpos <= high + 1e-9)).all()
+        assert np.abs(control.grasp_qpos - model.qpos0[control.qpos_index]).max() > 0.1  # a curled hand
+        results = [runner.trial(g, parts, depth, hand) for g in ground_truth(t.grasps)]
+        assert all(r.failure != "sim_warning" and r.retarget_residual_m < 0.01 for r in results), results
+        assert any(r.contact_success for r in results), (hand, [r.failure for r in results])
+
+
+def test_a_robot_hand_without_a_menagerie_root_says_what_it_needs(box_grasps, open_hand):
+    _, t, parts, depth = box_grasps
+    with pytest.raises(ValueError, match="simulate.menagerie_root"):
+        TrialRunner(open_hand, Physics(), Protocol()).model_and_control(ground_truth(t.grasps)[0], parts, "shadow")
