@@ -24,8 +24,10 @@ def main() -> None:
     parser.add_argument("--objects", type=int, default=6)
     parser.add_argument("--attempts", type=int, default=SynthSettings.attempts, help="attempt slots per object")
     parser.add_argument("--retries", type=int, default=SynthSettings.retries, help="retries of a failed attempt")
+    parser.add_argument("--steps", type=int, default=GraspSettings.steps, help="optimiser steps per grasp")
     args = parser.parse_args()
-    settings = SynthSettings(attempts=args.attempts, retries=args.retries)
+    grasp = GraspSettings(steps=args.steps)
+    settings = SynthSettings(attempts=args.attempts, retries=args.retries, grasp=grasp)
     model = GraspModel(load_hand(None))
     print(f"hand: {model.asset.name}, torch threads {torch.get_num_threads()}")
     total = grasps = passed = 0.0
@@ -42,11 +44,11 @@ def main() -> None:
         passed += sum(t.quality.passed for t in finals)
         first = [p for _, p in list(placements(model, surface, table, 12))[:5]]
         start = time.perf_counter()
-        optimise(model, surface, first, table, GraspSettings())
+        optimise(model, surface, first, table, grasp)
         batched += time.perf_counter() - start
         start = time.perf_counter()
         for p in first:
-            optimise(model, surface, [p], table, GraspSettings())
+            optimise(model, surface, [p], table, grasp)
         single += time.perf_counter() - start
     print(f"full synthesis (with retries): {total / grasps:.2f} s per grasp, {passed / grasps:.0%} of attempts pass")
     print(f"first tries: batched {batched:.1f} s, one at a time {single:.1f} s, speed-up {single / batched:.1f}x")

@@ -305,6 +305,7 @@ stages:
     - simulate.baselines_from
     - simulate.variants
     - simulate.hands
+    - simulate.menagerie_root
     - simulate.save_mjcf
     - simulate.timestep
     - simulate.solver

@@ -249,6 +249,7 @@ simulate:
   hands:
   - mano_capsule
   - softhand
+  menagerie_root: ''
   save_mjcf: []
   timestep: 0.004
   solver: newton

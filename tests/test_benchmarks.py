@@ -12,7 +12,7 @@ from tests.test_docs import blocks
 SMALL = {  # the smallest arguments that still run every measured path of each benchmark
     "bench_hand_layer": ["--repeats", "1"],
     "bench_signed_distance": [],
-    "bench_grasp_synthesis": ["--objects", "1", "--attempts", "1", "--retries", "0"],
+    "bench_grasp_synthesis": ["--objects", "1", "--attempts", "1", "--retries", "0", "--steps", "40"],
     "bench_scan_synthesis": ["--attempts", "1", "--retries", "0", "--scan-like", "bottle_002", "--graspxl", "none"],
     "bench_render": ["--views", "4", "--size", "32"],
     "bench_rasterizer": ["--counts", "500", "--sizes", "32"],

@@ -17,7 +17,7 @@ from pipeline.core.params_help import comments, describe_type
 from pipeline.core.settings import NonEmpty, Range, SettingsError
 from pipeline.steps.ingest import ingest
 from tests.conftest import ROOT
-from tests.stages.test_ingest_stage import run_stage
+from tests.stages.test_ingest_stage import exit_line, run_stage
 
 STAGES = sorted(p.stem for p in (ROOT / "stages").glob("*.py") if p.stem not in ("__init__", "shards"))
 NUMBERS_FROM = {"evaluate": "train", "inputs": "ingest"}  # stages whose own section holds no numbers: a shared one
@@ -79,18 +79,6 @@ def test_a_value_of_the_wrong_type_fails_before_any_work(stage):
     assert res.returncode == 2 and res.stderr.strip().splitlines() == [expected]
 
 
-def _exit_line(stage: str, *args: str, capsys) -> tuple[int, str]:
-    """Run stage's main in-process: its exit status and the one line it printed (or exited with)."""
-    module = importlib.import_module(f"stages.{stage}")
-    with pytest.raises(SystemExit) as exit_info:
-        module.main(list(args))
-    code, err = exit_info.value.code, capsys.readouterr().err.strip()
-    if isinstance(code, str):
-        return 1, code
-    assert len(err.splitlines()) == 1, err
-    return code, err
-
-
 MALFORMED = [  # stage, override, exit status, the start of its one line
     ("fit_objects", "fit_objects.iterations=abc", 2, "error: fit_objects.iterations must be an integer, not 'abc'"),
     ("fit_objects", "fit_objects.backend=gpu", 2, "error: fit_objects.backend must be one of auto, gsplat, cpu"),
@@ -129,13 +117,13 @@ MALFORMED = [  # stage, override, exit status, the start of its one line
 def test_each_malformed_value_exits_with_one_line_naming_its_key(stage, override, status, start, capsys,
                                                                  monkeypatch):
     monkeypatch.chdir(ROOT)
-    code, line = _exit_line(stage, override, capsys=capsys)
+    code, line = exit_line(stage, override, capsys=capsys)
     assert code == status and line.startswith(start), (code, line)
 
 
 def test_a_menagerie_root_without_the_hand_names_the_file_it_looked_for(capsys, monkeypatch, tmp_path):
     monkeypatch.chdir(ROOT)
-    code, line = _exit_line("simulate", "simulate.hands=[allegro]", f"simulate.menagerie_root={tmp_path}",
+    code, line = exit_line("simulate", "simulate.hands=[allegro]", f"simulate.menagerie_root={tmp_path}",
                             capsys=capsys)
     assert code == 1 and line.startswith(f"simulate failed: {tmp_path}/wonik_allegro/right_hand.xml: no allegro "
                                          "hand model here; set simulate.menagerie_root"), line
@@ -183,7 +171,7 @@ def test_a_stage_run_before_its_inputs_names_the_file_and_the_command_that_makes
         shutil.copy(ROOT / name, tmp_path / name)
     monkeypatch.chdir(tmp_path)
     args = ["render"] if stage == "shards" else []
-    assert _exit_line(stage, *args, capsys=capsys) == (
+    assert exit_line(stage, *args, capsys=capsys) == (
         1, f"{stage} failed: {missing} does not exist: make it with `dvc repro {maker}`")
 
 
@@ -200,7 +188,7 @@ def example_tables(graspxl_example, open_hand, tmp_path):
 
 def test_a_selection_of_no_object_is_an_error(example_tables, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
-    code, line = _exit_line("fit_objects", f"fit_objects.tables_dir={example_tables}",
+    code, line = exit_line("fit_objects", f"fit_objects.tables_dir={example_tables}",
                             f"fit_objects.renders_dir={example_tables}", f"fit_objects.out_dir={tmp_path / 'f'}",
                             "fit_objects.splits=[zeroshot]", capsys=capsys)
     assert (code, line) == (1, "fit_objects failed: fit_objects.splits ['zeroshot'] and fit_objects.only [] select "
@@ -209,7 +197,7 @@ def test_a_selection_of_no_object_is_an_error(example_tables, tmp_path, capsys, 
 
 def test_an_id_that_is_not_an_object_is_an_error_naming_the_key(example_tables, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
-    code, line = _exit_line("render", f"render.tables_dir={example_tables}", f"render.out_dir={tmp_path / 'r'}",
+    code, line = exit_line("render", f"render.tables_dir={example_tables}", f"render.out_dir={tmp_path / 'r'}",
                             "render.only=[nosuch_001]", capsys=capsys)
     assert code == 1 and line.startswith("render failed: render.only names 1 object ids that are not in the objects "
                                          "table: nosuch_001 (known: "), line

@@ -4,13 +4,9 @@ from pipeline.splat.ply import read_ply
 from tests.stages.test_ingest_stage import run_stage
 
 
-def test_fit_objects_runs_alone_with_overrides(tmp_path):
-    emb, tables, renders, out = (tmp_path / n for n in ("emb", "tables", "renders", "splats"))
-    steps = [("synthesize", f"synthesize.out_dir={emb}", f"synthesize.report_dir={tmp_path / 'rep'}",
-              "synthesize.num_objects=2", "synthesize.attempts=1", "synthesize.texture_size=16",
-              "synthesize.simulated_check=none"),
-             ("ingest", f"ingest.graspxl_root={emb}", f"ingest.out_dir={tables}"),
-             ("render", f"render.tables_dir={tables}", f"render.out_dir={renders}", "render.size=32",
+def test_fit_objects_runs_alone_with_overrides(small_dataset, tmp_path):
+    tables, renders, out = small_dataset / "tables", tmp_path / "renders", tmp_path / "splats"
+    steps = [("render", f"render.tables_dir={tables}", f"render.out_dir={renders}", "render.size=32",
               "render.object_views=8", "render.heldout_every=4", "render.grasp_views=1", "render.hand_poses=2",
               "render.hand_views=1"),
              ("fit_objects", f"fit_objects.tables_dir={tables}", f"fit_objects.renders_dir={renders}",

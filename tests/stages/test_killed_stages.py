@@ -9,20 +9,8 @@ import subprocess
 import sys
 import time
 
-import pytest
-
 from tests.conftest import ROOT
 from tests.stages.test_ingest_stage import run_stage
-
-
-@pytest.fixture(scope="module")
-def embedded(tmp_path_factory):
-    root = tmp_path_factory.mktemp("killed")
-    res = run_stage("synthesize", f"synthesize.out_dir={root / 'emb'}", f"synthesize.report_dir={root / 'rep'}",
-                    "synthesize.num_objects=2", "synthesize.attempts=1", "synthesize.texture_size=16",
-                    "synthesize.simulated_check=none")
-    assert res.returncode == 0, res.stderr
-    return root
 
 
 def _hashes(folder) -> dict[str, str]:
@@ -57,16 +45,14 @@ def _check_kills(name: str, out, old: tuple[str, ...], new: tuple[str, ...], tim
     assert "old" in outcomes  # the earliest kill lands before the set is complete
 
 
-def test_a_killed_ingest_leaves_the_old_set_or_the_new(embedded):
-    common = (f"ingest.graspxl_root={embedded / 'emb'}",)
-    _check_kills("ingest", embedded / "tables", (*common, "ingest.test_fraction=0.9"), common,
+def test_a_killed_ingest_leaves_the_old_set_or_the_new(small_dataset, tmp_path):
+    common = (f"ingest.graspxl_root={small_dataset / 'emb'}",)
+    _check_kills("ingest", tmp_path / "tables", (*common, "ingest.test_fraction=0.9"), common,
                  (0.5, 2.0, 3.5, 5.0))
 
 
-def test_a_killed_render_leaves_the_old_set_or_the_new(embedded):
-    tables = embedded / "tables_for_render"
-    assert run_stage("ingest", f"ingest.graspxl_root={embedded / 'emb'}", f"ingest.out_dir={tables}").returncode == 0
-    common = (f"render.tables_dir={tables}", "render.object_views=2", "render.grasp_views=1", "render.hand_poses=1",
-              "render.hand_views=1", "render.workers=1")
-    _check_kills("render", embedded / "renders", (*common, "render.size=16"), (*common, "render.size=24"),
+def test_a_killed_render_leaves_the_old_set_or_the_new(small_dataset, tmp_path):
+    common = (f"render.tables_dir={small_dataset / 'tables'}", "render.object_views=2", "render.grasp_views=1",
+              "render.hand_poses=1", "render.hand_views=1", "render.workers=1")
+    _check_kills("render", tmp_path / "renders", (*common, "render.size=16"), (*common, "render.size=24"),
                  (1.0, 3.0, 5.0, 7.0))

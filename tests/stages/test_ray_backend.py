@@ -8,17 +8,14 @@ def _files(root):
     return {p.relative_to(root).as_posix(): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
 
 
-def test_render_on_a_local_ray_instance_writes_the_same_bytes_as_worker_processes(tmp_path):
+def test_render_on_a_local_ray_instance_writes_the_same_bytes_as_worker_processes(small_dataset, tmp_path):
     local, ray = tmp_path / "local", tmp_path / "ray"
-    local.mkdir()
-    shutil.copy(ROOT / "params.yaml", local / "params.yaml")
-    for name, *overrides in [("synthesize", "synthesize.num_objects=2", "synthesize.attempts=1",
-                              "synthesize.texture_size=16", "synthesize.simulated_check=none"), ("ingest",)]:
-        res = run_stage(name, *overrides, cwd=local)
-        assert res.returncode == 0, res.stderr
-    shutil.copytree(local, ray)
-    small = ["render.size=24", "render.object_views=3", "render.grasp_views=1", "render.input_views=1",
-             "render.hand_poses=2", "render.hand_views=1", "render.workers=2"]
+    for folder in (local, ray):
+        folder.mkdir()
+        shutil.copy(ROOT / "params.yaml", folder / "params.yaml")
+    small = [f"render.tables_dir={small_dataset / 'tables'}", "render.size=24", "render.object_views=3",
+             "render.grasp_views=1", "render.input_views=1", "render.hand_poses=2", "render.hand_views=1",
+             "render.workers=2"]
     res = run_stage("render", *small, cwd=local)
     assert res.returncode == 0, res.stderr
     res = run_stage("render", *small, "compute.backend=ray", cwd=ray)
