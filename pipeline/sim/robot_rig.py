@@ -1,5 +1,6 @@
 """One Menagerie hand ready for trials: its retargeter, its closing directions, and its scene with the current
-object (compiled once per object; each grasp only moves the hand's root)."""
+object (compiled once per object; each grasp only moves the hand's root). At each grasp, fingers that start
+inside the object are opened until they do not, then the hand is withdrawn until its palm does not."""
 
 from __future__ import annotations
 
@@ -13,16 +14,18 @@ from pipeline.sim.robots import (
     RobotHand,
     actuator_map,
     closing_signs,
+    finger_of,
     hinge_joints,
     kinematic_model,
     place_root,
     robot_scene,
 )
 from pipeline.sim.scene import Physics
-from pipeline.sim.trial import HandControl, Protocol, deepest_contact, geom_owners
+from pipeline.sim.trial import HandControl, Protocol, deepest_contact, geom_owners, hand_object_contacts
 
 WITHDRAW_STEP = 0.005  # m
 MAX_WITHDRAW = 0.04  # m the open hand may be moved back along its palm normal to clear the object
+FREE_STEP, FREE_STEPS = 0.05, 10  # rad a finger inside the object is opened by per step, and at most how often
 
 
 class RobotRig:
@@ -45,6 +48,8 @@ class RobotRig:
         self.qadr = self.model.jnt_qposadr[self.joints]
         self.low, self.high = self.model.jnt_range[self.joints, 0], self.model.jnt_range[self.joints, 1]
         self.drive = actuator_map(self.model, self.joints)
+        self.fingers = np.array([finger_of(self.hand, self.model.body(self.model.jnt_bodyid[j]).name)
+                                 for j in self.joints])  # [J] each joint's finger
         self.owners = geom_owners(self.model)
         self._parts = parts
 
@@ -63,6 +68,24 @@ class RobotRig:
             if deepest_contact(self.model, data, self.owners) <= self.protocol.max_penetration_m:
                 return
 
+    def _free_fingers(self, pose: Retargeted, grasp: np.ndarray, sign: np.ndarray) -> np.ndarray:
+        """grasp [J] with each finger that is deeper in the object than the protocol allows opened along its
+        closing directions sign [J], FREE_STEP at a time (at most FREE_STEPS times), until it is not: the robot's
+        links are thicker than MANO's, so a finger MANO threads through a handle starts inside it."""
+        data = mujoco.MjData(self.model)
+        place_root(self.model, self.hand, pose.mount_position, pose.mount_quat)
+        grasp = grasp.copy()
+        for _ in range(FREE_STEPS):
+            data.qpos[self.qadr] = grasp
+            mujoco.mj_forward(self.model, data)
+            deep = {part for part, dist in hand_object_contacts(self.model, data, self.owners)
+                    if -dist > self.protocol.max_penetration_m and part != "palm"}
+            if not deep:
+                break
+            mask = np.isin(self.fingers, sorted(deep))
+            grasp[mask] = np.clip(grasp[mask] - FREE_STEP * sign[mask], self.low[mask], self.high[mask])
+        return grasp
+
     def placed(self, joints21: np.ndarray, position: np.ndarray, frame: np.ndarray, parts: list
                ) -> tuple[mujoco.MjModel, HandControl, np.ndarray]:
         """The compiled scene with the hand retargeted to MANO joints21 [21, 3] (palm frame at position [3],
@@ -70,8 +93,9 @@ class RobotRig:
         self._scene(parts)
         pose = self.retargeter.solve(joints21, position, frame)
         grasp = np.array([pose.joints[name] for name in self.names])
-        self._withdraw(pose, frame[:, 1], grasp)
         sign = np.array([self.signs[name] for name in self.names])
+        grasp = self._free_fingers(pose, grasp, sign)
+        self._withdraw(pose, frame[:, 1], grasp)
         opened = np.clip(grasp - self.physics.open_angle * sign, self.low, self.high)
         closed = np.clip(grasp + self.physics.squeeze * sign, self.low, self.high)
         control = HandControl(self.qadr, opened, self._ctrl(opened), self._ctrl(closed), grasp)

@@ -1,5 +1,6 @@
-"""A robot hand's rig compiles one scene per object, moves only the hand's root per grasp, and leaves the hand
-at the grasp no deeper in the object than the protocol allows (or withdrawn as far as it may go)."""
+"""A robot hand's rig compiles one scene per object, moves only the hand's root per grasp, opens fingers that
+start inside the object, and leaves the hand at the grasp no deeper in it than the protocol allows (or withdrawn
+as far as it may go)."""
 
 import mujoco
 import numpy as np
@@ -27,6 +28,9 @@ def test_one_scene_per_object_and_the_hand_seated_at_each_grasp(box_grasps, open
         data.qpos[control.qpos_index] = control.grasp_qpos
         mujoco.mj_forward(model, data)
         pose = rig.retargeter.solve(joints21, position, frame)
+        solved = np.array([pose.joints[n] for n in rig.names])
+        sign = np.array([rig.signs[n] for n in rig.names])
+        assert ((control.grasp_qpos - solved) * sign <= 1e-12).all()  # fingers only ever opened from the solve
         back = np.linalg.norm(model.body("rh_forearm").pos - pose.mount_position)
         assert deepest_contact(model, data, geom_owners(model)) <= protocol.max_penetration_m or \
             np.isclose(back, MAX_WITHDRAW)
