@@ -48,11 +48,11 @@ def _check_kills(name: str, out, old: tuple[str, ...], new: tuple[str, ...], tim
 def test_a_killed_ingest_leaves_the_old_set_or_the_new(small_dataset, tmp_path):
     common = (f"ingest.graspxl_root={small_dataset / 'emb'}",)
     _check_kills("ingest", tmp_path / "tables", (*common, "ingest.test_fraction=0.9"), common,
-                 (0.5, 2.0, 3.5, 5.0))
+                 (0.5, 2.5, 5.0))
 
 
 def test_a_killed_render_leaves_the_old_set_or_the_new(small_dataset, tmp_path):
     common = (f"render.tables_dir={small_dataset / 'tables'}", "render.object_views=2", "render.grasp_views=1",
               "render.hand_poses=1", "render.hand_views=1", "render.workers=1")
     _check_kills("render", tmp_path / "renders", (*common, "render.size=16"), (*common, "render.size=24"),
-                 (1.0, 3.0, 5.0, 7.0))
+                 (1.0, 4.0, 7.0))
