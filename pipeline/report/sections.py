@@ -147,14 +147,12 @@ def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) 
     for label, variant, method in entries:
         m = metrics[variant]
         result = m["results"].get(f"{method}/test", {})
-        rates = [_rate(simulate, f"{variant}/{method}/{hand}/test", rule) for hand in HANDS
+        rates = [_rate(simulate, f"{variant}/{method}/{hand}/test", rule) for hand in (*HANDS, *robots)
                  for rule in ("contact", "hold")]
         times = [v for k, v in m.get("inference_s_per_image_median", {}).items() if k.startswith("test/")]
-        robot_rates = [_rate(simulate, f"{variant}/{method}/{hand}/test", rule) for hand in robots
-                       for rule in ("contact", "hold")]
-        rows.append([label, *rates, *(_spread(result, e) for e in ("mje_cm", "rre_deg", "transl_cm")),
+        rows.append([label, *rates[:4], *(_spread(result, e) for e in ("mje_cm", "rre_deg", "transl_cm")),
                      _rate(simulate, f"{variant}/{method}/softhand/zeroshot", "contact"),
-                     1000.0 * float(np.median(times)) if times and method == "model" else None, *robot_rates])
+                     1000.0 * float(np.median(times)) if times and method == "model" else None, *rates[4:]])
     gt = [_rate(simulate, f"ground_truth/ground_truth/{hand}/test", rule) for hand in (*HANDS, *robots)
           for rule in ("contact", "hold")]
     rows.append(["ground truth (ceiling)", *gt[:4], 0.0, 0.0, 0.0,

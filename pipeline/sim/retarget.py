@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from pipeline.sim.robots import MANO_TIPS, RobotHand, hinge_joints
+from pipeline.sim.robots import MANO_TIPS, RobotHand, hinge_joints, straighten
 
 
 @dataclass(frozen=True)
@@ -90,7 +90,7 @@ class Retargeter:
         """The mount pose that puts the straight hand's palm frame at position [3], frame [3, 3]."""
         d, q = self.data, self.mount_q
         mujoco.mj_resetData(self.model, d)
-        d.qpos[self.qadr] = np.clip(0.0, self.low, self.high)
+        straighten(self.model, d)
         d.qpos[q:q + 7] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
         mujoco.mj_kinematics(self.model, d)
         site_rot, site_pos = d.site_xmat[self.palm].reshape(3, 3), d.site_xpos[self.palm].copy()

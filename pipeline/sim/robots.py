@@ -111,6 +111,7 @@ def robot_scene(root: Path, hand: RobotHand, parts: list, physics: Physics) -> m
     configure(spec, physics)
     _add_sites(spec, hand)
     counts: dict[str, int] = {}
+    shared = contact(physics, hand=True)
     for geom in spec.geoms:
         if geom.contype == 0 and geom.conaffinity == 0:
             continue
@@ -121,7 +122,7 @@ def robot_scene(root: Path, hand: RobotHand, parts: list, physics: Physics) -> m
         finger = finger_of(hand, body)
         counts[finger] = counts.get(finger, 0) + 1
         geom.name = f"{finger}_{counts[finger]}"
-        for key, value in contact(physics, hand=True).items():
+        for key, value in shared.items():
             setattr(geom, key, value)
         geom.solimp = [0.9, 0.95, 0.001, 0.5, 2.0]  # MuJoCo's default (Menagerie's hands soften theirs)
     for act in spec.actuators:
@@ -141,6 +142,12 @@ def place_root(model: mujoco.MjModel, hand: RobotHand, position: np.ndarray, qua
 def hinge_joints(model: mujoco.MjModel) -> list[int]:
     """The ids of the model's hinge joints."""
     return [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+
+
+def straighten(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Every hinge of data at 0, or at its nearest limit: the straight hand."""
+    joints = hinge_joints(model)
+    data.qpos[model.jnt_qposadr[joints]] = np.clip(0.0, model.jnt_range[joints, 0], model.jnt_range[joints, 1])
 
 
 def actuator_map(model: mujoco.MjModel, joints: list[int]) -> np.ndarray:  # -> [nu, J]
@@ -163,15 +170,14 @@ def closing_signs(model: mujoco.MjModel, hand: RobotHand, centre: tuple = (0.0, 
     """Per hinge joint name: +1 (or -1) when raising (lowering) it moves its finger's tip towards centre, a point
     in front of the palm (palm frame, m), with the hand straight; 0 for sideways joints and the palm's."""
     data = mujoco.MjData(model)
-    joints = hinge_joints(model)
-    data.qpos[model.jnt_qposadr[joints]] = np.clip(0.0, model.jnt_range[joints, 0], model.jnt_range[joints, 1])
+    straighten(model, data)
     mujoco.mj_kinematics(model, data)
     mujoco.mj_comPos(model, data)
     palm = model.site("palm_frame").id
     frame = data.site_xmat[palm].reshape(3, 3)
     target = data.site_xpos[palm] + frame @ np.asarray(centre)
     out = {}
-    for j in joints:
+    for j in hinge_joints(model):
         finger, name = finger_of(hand, model.body(model.jnt_bodyid[j]).name), model.joint(j).name
         if finger not in hand.tips or name in hand.locked:
             out[name] = 0.0

@@ -17,6 +17,7 @@ from pipeline.sim.robots import (
     load_spec,
     place_root,
     robot_scene,
+    straighten,
 )
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import geom_owners
@@ -31,8 +32,7 @@ def _straight(model: mujoco.MjModel) -> mujoco.MjData:
     data = mujoco.MjData(model)
     mount = model.jnt_qposadr[model.joint("mount").id]
     data.qpos[mount:mount + 7] = [0, 0, 0, 1, 0, 0, 0]
-    joints = hinge_joints(model)
-    data.qpos[model.jnt_qposadr[joints]] = np.clip(0.0, *model.jnt_range[joints].T)
+    straighten(model, data)
     mujoco.mj_kinematics(model, data)
     return data
 
