@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+import pipeline  # noqa: F401  (chooses MuJoCo's off-screen GL backend before any test module imports mujoco)
+
 ROOT = Path(__file__).resolve().parents[1]
 GRASPXL_EXAMPLE = ROOT.parent / "shared" / "fixtures" / "graspxl_example"
 MENAGERIE = ROOT.parent / "shared" / "fixtures" / "menagerie"
