@@ -117,12 +117,14 @@ train:
   dinov2_checkpoint: ""         # DINOv2 .pth or .safetensors; empty: $GRASPLAT_DINOV2, or EfficientNet-Lite0
   dvt_checkpoint: ""            # DVT denoiser block .pth (for that DINOv2); empty: $GRASPLAT_DVT, or none
   zeroshot_family: torus        # generated family held out as the zero-shot set when there is no YCB
-  seeds: [0, 1, 2]              # each variant trains once per seed (models/<variant>/seed-<k>/); intervals over them
+  seeds: [0, 1]                 # each variant trains once per seed (models/<variant>/seed-<k>/); intervals over them
+                                # (two here, for the 15-minute bar; the study's five carry the seed comparisons)
   head_width: 128               # the head's transformer width (its MLP twice that); widen at the paper's scale
   head_layers: 2                # the head's encoder and decoder layers (each)
   photometric_warmup: 0         # epochs of the MANO loss alone before the schedule starts (the paper's 0; chosen
                                 # on validation, README "Choices")
-  epochs: 12                    # the kept epoch is the one with the lowest validation MJE (7-8 in 20-epoch runs)
+  epochs: 9                     # the kept epoch is the one with the lowest validation MJE (6-8 in 12-epoch runs;
+                                # 9 gives the same validation MJE, README "Choices")
   batch_size: 16                # images per step
   lr: 0.001                     # the head's MLP and a trainable CNN (the paper: 1e-5 for its DINOv2)
   attention_lr: 0.0001          # the head's transformer, queries, projection, heatmap sharpness (1e-3 collapses it)

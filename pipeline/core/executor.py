@@ -70,17 +70,18 @@ def _start_worker(initializer: Callable | None, initargs: tuple, parent: int = 0
 
 def map_ordered(fn: Callable[[Any], Any], items: Iterable[Any], workers: int = 1,
                 initializer: Callable | None = None, initargs: tuple = (), desc: str | None = None,
-                gpu: bool = False) -> list[Any]:
+                gpu: bool = False, cost: Callable[[Any], float] | None = None) -> list[Any]:
     """fn applied to every item, results in the items' order; workers > 1 uses local processes, the Ray
     backend one task per item (gpu: the work uses a GPU).
 
     With desc, progress named desc advances as results arrive (pipeline.core.progress: a bar on a terminal, log
-    lines elsewhere).
+    lines elsewhere). With cost (an estimate of an item's work, read in this process), workers start the
+    costliest items first, so that a long item does not begin last and run alone at the end.
     """
     items = list(items)
     with Progress(len(items), desc) as progress:
         if _COMPUTE[0].uses_ray() and items:
-            return _ray_map(fn, items, workers, initializer, initargs, progress, gpu)
+            return _ray_map(fn, items, workers, initializer, initargs, progress, gpu, start_order(items, cost))
         if workers <= 1 or len(items) <= 1:
             if initializer is not None:
                 initializer(*initargs)
@@ -88,11 +89,19 @@ def map_ordered(fn: Callable[[Any], Any], items: Iterable[Any], workers: int = 1
         level = logging.getLogger().getEffectiveLevel()
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_start_worker,
                                  initargs=(initializer, initargs, os.getpid(), level)) as pool:
-            futures = {pool.submit(fn, item): k for k, item in enumerate(items)}
+            futures = {pool.submit(fn, items[k]): k for k in start_order(items, cost)}
             results: list[Any] = [None] * len(items)
             for future in as_completed(futures):
                 results[futures[future]] = _advance(progress, future.result())
             return results
+
+
+def start_order(items: list, cost: Callable[[Any], float] | None) -> list[int]:
+    """The items' positions in the order work on them starts: by decreasing cost, ties in item order."""
+    if cost is None:
+        return list(range(len(items)))
+    costs = [cost(item) for item in items]
+    return sorted(range(len(items)), key=lambda k: -costs[k])
 
 
 def _advance(progress: Progress, result: Any) -> Any:
@@ -114,7 +123,7 @@ def _ray_task(token: str, setup: bytes, cwd: str, fn: Callable, item: bytes) -> 
 
 
 def _ray_map(fn: Callable, items: list, workers: int, initializer: Callable | None, initargs: tuple,
-             progress: Progress, gpu: bool) -> list:
+             progress: Progress, gpu: bool, order: list[int]) -> list:
     import ray
 
     compute = _COMPUTE[0]
@@ -125,7 +134,8 @@ def _ray_map(fn: Callable, items: list, workers: int, initializer: Callable | No
     task = ray.remote(_ray_task).options(num_cpus=1, num_gpus=compute.gpus_per_task if gpu else 0)
     setup = ray.put(pickle.dumps((initializer, initargs)))
     token = uuid.uuid4().hex
-    refs = [task.remote(token, setup, os.getcwd(), fn, pickle.dumps(item)) for item in items]
+    submitted = {k: task.remote(token, setup, os.getcwd(), fn, pickle.dumps(items[k])) for k in order}
+    refs = [submitted[k] for k in range(len(items))]
     pending = list(refs)
     while pending:
         done, pending = ray.wait(pending, num_returns=1)

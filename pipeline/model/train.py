@@ -39,7 +39,7 @@ class TrainSettings:
     1e-2 and the step decay (x0.7) are the paper's. alpha_schedule without photometric is the schedule-only
     control: L_mano weighted by the alpha schedule, no L_img."""
 
-    epochs: int = 12
+    epochs: int = 9
     batch_size: int = 16
     lr: float = 1e-3
     attention_lr: float = 1e-4

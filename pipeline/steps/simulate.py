@@ -76,7 +76,8 @@ def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], a
         if mine and obj["object_id"] in parts:
             jobs.append((obj, parts[obj["object_id"]], mine))
     rows = map_ordered(_object_task, jobs, workers, _init_worker,
-                       (asset, physics, protocol, tuple(hands), base, menagerie_root), desc="simulate")
+                       (asset, physics, protocol, tuple(hands), base, menagerie_root), desc="simulate",
+                       cost=lambda job: len(job[2]))  # objects with the most grasps to try start first
     return trials_table([r for chunk in rows for r in chunk])
 
 

@@ -87,11 +87,21 @@ def synthesize_dataset(root: Path, model: GraspModel, settings: SynthSettings, b
         rejects.add("object", item, display_path(path, base), reason)
     setup = (model, settings, Path(root), dataset, base, sheet_dir, validator)
     rows = []
-    for obj_rows, problem in map_ordered(_object_task, entries, workers, _init_worker, setup, desc="grasps"):
+    for obj_rows, problem in map_ordered(_object_task, entries, workers, _init_worker, setup, desc="grasps",
+                                         cost=_mesh_bytes):
         rows += obj_rows
         if problem:
             rejects.add(*problem)
     return tables.build_table(tables.GRASP_TRIES, tables.rows_to_columns(tables.GRASP_TRIES, rows))
+
+
+def _mesh_bytes(e) -> float:
+    """A graspxl entry's mesh file size: larger meshes (handles, holes) take longest, with their convex
+    decomposition and more tries."""
+    try:
+        return float(e.mesh_path.stat().st_size)
+    except OSError:
+        return 0.0
 
 
 _WORKER: dict = {}

@@ -1,4 +1,5 @@
-"""Worker functions for the executor's tests: one writes its process id, then sleeps; one logs, then naps."""
+"""Worker functions for the executor's tests: one writes its process id, then sleeps; one logs, then naps; one
+notes its start in a file, then naps."""
 
 import logging
 import os
@@ -17,3 +18,12 @@ def log_and_nap(seconds: float) -> float:
     logging.getLogger("grasplat.worker").info("worker %d naps %.2f s", os.getpid(), seconds)
     time.sleep(seconds)
     return seconds
+
+
+def note_start_and_nap(item: tuple[str, str]) -> str:
+    """Append the item's name (item: log path, name) to the log, then sleep half a second; returns the name."""
+    path, name = item
+    with open(path, "a") as f:
+        f.write(name + "\n")
+    time.sleep(0.5)
+    return name

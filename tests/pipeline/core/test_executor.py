@@ -9,6 +9,7 @@ import pytest
 
 from pipeline.core import executor
 from tests.conftest import ROOT
+from tests.pipeline.core.sleepy import note_start_and_nap
 
 
 def _square(x: int) -> int:
@@ -18,6 +19,18 @@ def _square(x: int) -> int:
 def test_results_keep_the_items_order_in_process_and_in_worker_processes():
     assert executor.map_ordered(_square, range(5)) == [0, 1, 4, 9, 16]
     assert executor.map_ordered(_square, range(5), workers=2) == [0, 1, 4, 9, 16]
+
+
+def test_costliest_items_start_first_and_results_keep_the_items_order(tmp_path):
+    assert executor.start_order(["a", "bbb", "cc"], len) == [1, 2, 0]
+    assert executor.start_order(["a", "bb", "cc"], None) == [0, 1, 2]
+    assert executor.start_order(["aa", "b", "cc"], len) == [0, 2, 1]  # ties keep the items' order
+    log = tmp_path / "starts.txt"
+    items = [(str(log), name) for name in ("a", "bb", "ccc")]
+    assert executor.map_ordered(note_start_and_nap, items, workers=2, cost=lambda item: len(item[1])) == \
+        ["a", "bb", "ccc"]
+    starts = log.read_text().split()
+    assert set(starts[:2]) == {"ccc", "bb"} and starts[2] == "a"  # two workers: "a" waits for one of them
 
 
 def test_an_address_or_the_backend_selects_ray_and_a_bad_backend_is_refused(monkeypatch):
