@@ -43,9 +43,12 @@ make_venv() {
   if [ "$(cat .venv/.grasplat-installed 2>/dev/null)" != "$stamp" ]; then
     echo "setup: installing Python packages into .venv (torch first, so nothing pulls a CUDA build)"
     .venv/bin/python -m pip install -q --upgrade pip
-    .venv/bin/python -m pip install -q "$TORCH_SPEC"
-    .venv/bin/python -m pip install -q -r requirements.txt -c constraints.txt
-    .venv/bin/python -m pip install -q --no-deps pyrender==0.1.45
+    .venv/bin/python -m pip install -q --no-compile "$TORCH_SPEC"
+    .venv/bin/python -m pip install -q --no-compile -r requirements.txt -c constraints.txt
+    .venv/bin/python -m pip install -q --no-compile --no-deps pyrender==0.1.45
+    # byte-compile once, on every core (pip compiles file by file); a few packages ship test files that are not
+    # Python 3.11 and fail to compile, as they do under pip, so its status is not checked
+    .venv/bin/python -m compileall -q -j 0 .venv/lib >/dev/null 2>&1 || true
     echo "$stamp" > .venv/.grasplat-installed
   fi
 }

@@ -55,12 +55,14 @@ def grasp_check(asset: HandAsset, hand: Gaussians, grasps: pa.Table, views: pa.T
     for _, run in itertools.groupby(grasp_views, key=lambda r: r["grasp_id"]):
         run = list(run)
         targets, _ = load_views(run, base)  # a grasp's views in one read of their row groups
-        for k, r in enumerate(run):
-            g, one = by_grasp[r["grasp_id"]], slice(k, k + 1)
+        g = by_grasp[run[0]["grasp_id"]]
+        with torch.no_grad():  # the grasp's views as one batch of cameras: each camera's image is as if alone
             out = render_scene(hand, layer, faces, _t(g, "hand_rot"), _t(g, "hand_pose"), _t(g, "betas"),
-                               _t(g, "hand_trans"), [models[r["object_id"]]], None, targets.viewmats[one][None],
-                               targets.Ks[one][None], *targets.size, torch.ones(3), backend)
-            rgb, target = out.rgb[0].clamp(0, 1), targets.images[one]
+                               _t(g, "hand_trans"), [models[run[0]["object_id"]]], None, targets.viewmats[None],
+                               targets.Ks[None], *targets.size, torch.ones(3), backend)
+        for k, r in enumerate(run):
+            one = slice(k, k + 1)
+            rgb, target = out.rgb[0][one].clamp(0, 1), targets.images[one]
             rows.append({"view_id": r["view_id"], "object_id": r["object_id"], "grasp_id": r["grasp_id"],
                          "psnr": float(psnr(rgb, target)[0]), "ssim": float(ssim(rgb, target)[0])})
             if len(pairs) < 4 and r["view_id"].endswith("-00"):
