@@ -2,19 +2,22 @@
 wrapped for autograd.
 
 The sources (csrc/project.cpp, csrc/rasterize.cpp) are compiled with g++ and OpenMP through ninja the first time it is
-needed and cached under $TORCH_EXTENSIONS_DIR (default ~/.cache/torch_extensions); torch rebuilds it
-when the source changes. It registers torch ops under torch.ops.grasplat_splat.
+needed and cached under $TORCH_EXTENSIONS_DIR (default ~/.cache/torch_extensions), in a folder named by the sources'
+content: every checkout of the same kernel shares one build (ninja rebuilds when a source's path changes), and a
+changed source builds anew. It registers torch ops under torch.ops.grasplat_splat.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
 import os
 from pathlib import Path
 
 import torch
 from torch import Tensor
 
+from pipeline.core import atomic
 from pipeline.splat import brute
 from pipeline.splat.constants import EPS2D, NEAR_PLANE
 
@@ -34,11 +37,23 @@ def load_kernel() -> None:
         os.environ["PATH"] = ninja.BIN_DIR + os.pathsep + os.environ.get("PATH", "")
         from torch.utils import cpp_extension
 
-        cpp_extension.load(name="grasplat_splat_cpu", sources=[str(path) for path in SOURCES],
+        folder = build_folder()
+        cpp_extension.load(name="grasplat_splat_cpu", sources=[str(folder / path.name) for path in SOURCES],
                            extra_cflags=["-O3", "-fopenmp"], extra_ldflags=["-fopenmp"], is_python_module=False,
-                           verbose=False)
+                           build_directory=str(folder), verbose=False)
     except (ImportError, OSError, RuntimeError) as err:
         raise KernelUnavailable(f"cannot build the C++ kernels (needs g++ and the ninja package): {err}") from err
+
+
+def build_folder() -> Path:
+    """The build folder of these sources' content, holding a copy of them."""
+    digest = hashlib.sha256(b"".join(path.read_bytes() for path in SOURCES)).hexdigest()[:16]
+    root = Path(os.environ.get("TORCH_EXTENSIONS_DIR") or Path.home() / ".cache" / "torch_extensions")
+    folder = root / f"grasplat_splat_cpu-{digest}"
+    for path in SOURCES:
+        if not (folder / path.name).is_file():
+            atomic.write_bytes(folder / path.name, path.read_bytes())
+    return folder
 
 
 class _Project(torch.autograd.Function):

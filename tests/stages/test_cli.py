@@ -54,9 +54,15 @@ def _numeric_overrides(section: str) -> dict[str, tuple[str, type]]:
     ("render.heldout_every=0", "render.heldout_every must be at least 1, not 0"),
     ("render.fov_deg=180", "render.fov_deg must be above 0 and below 180, not 180.0"),
 ])
-def test_a_value_out_of_range_or_malformed_fails_before_any_work(override, message):
-    res = run_stage("render", override)
-    assert res.returncode == 2 and res.stderr.strip().splitlines() == [f"error: {message}"]
+def test_a_value_out_of_range_or_malformed_fails_before_any_work(override, message, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    assert exit_line("render", override, capsys=capsys) == (2, f"error: {message}")
+
+
+def test_the_command_line_exits_with_status_2_and_one_line():
+    res = run_stage("render", "render.size=-5")
+    assert res.returncode == 2 and res.stderr.strip().splitlines() == [
+        "error: render.size must be between 8 and 4096, not -5"]
 
 
 @pytest.mark.parametrize("stage", STAGES)
@@ -71,12 +77,12 @@ def test_numbers_in_string_form_arrive_as_numbers(stage):
 
 
 @pytest.mark.parametrize("stage", STAGES)
-def test_a_value_of_the_wrong_type_fails_before_any_work(stage):
+def test_a_value_of_the_wrong_type_fails_before_any_work(stage, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
     section = NUMBERS_FROM.get(stage, stage)
     key, (_, kind) = next(iter(_numeric_overrides(section).items()))
-    res = run_stage(stage, f"{section}.{key}=abc")
     expected = f"error: {section}.{key} must be {'an integer' if kind is int else 'a number'}, not 'abc'"
-    assert res.returncode == 2 and res.stderr.strip().splitlines() == [expected]
+    assert exit_line(stage, f"{section}.{key}=abc", capsys=capsys) == (2, expected)
 
 
 MALFORMED = [  # stage, override, exit status, the start of its one line

@@ -8,7 +8,8 @@ def test_synthesize_grasps_a_users_ycb_folder(tmp_path):
     write_ycb(tmp_path / "ycb", units_scale=100.0)
     out, report = tmp_path / "out", tmp_path / "report"
     res = run_stage("synthesize", f"synthesize.mesh_root={tmp_path / 'ycb'}", f"synthesize.out_dir={out}",
-                    f"synthesize.report_dir={report}", "synthesize.attempts=1", "synthesize.simulated_check=none")
+                    f"synthesize.report_dir={report}", "synthesize.attempts=1", "synthesize.retries=1",
+                    "synthesize.steps=80", "synthesize.simulated_check=none")
     assert res.returncode == 0, res.stderr
     objects = sorted(p.name for p in (out / "object_dataset" / "large").iterdir())
     assert objects == ["003_cracker_box", "005_tomato_soup_can", "flat_mug"]
