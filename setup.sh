@@ -46,9 +46,6 @@ make_venv() {
     .venv/bin/python -m pip install -q --no-compile "$TORCH_SPEC"
     .venv/bin/python -m pip install -q --no-compile -r requirements.txt -c constraints.txt
     .venv/bin/python -m pip install -q --no-compile --no-deps pyrender==0.1.45
-    # byte-compile once, on every core (pip compiles file by file); a few packages ship test files that are not
-    # Python 3.11 and fail to compile, as they do under pip, so its status is not checked
-    .venv/bin/python -m compileall -q -j 0 .venv/lib >/dev/null 2>&1 || true
     echo "$stamp" > .venv/.grasplat-installed
   fi
 }
@@ -61,6 +58,10 @@ install_system_packages
 make_venv
 export PATH="$PWD/.venv/bin:$PATH" VIRTUAL_ENV="$PWD/.venv"
 export DVC_NO_ANALYTICS=1
+# Python's default: a module's bytecode is cached the first time it is imported, so the few thousand modules the
+# pipeline imports are compiled once and the other twenty thousand installed ones never (pip ran with --no-compile);
+# the caches sit in .venv and in __pycache__ folders, which git and DVC ignore
+unset PYTHONDONTWRITEBYTECODE
 
 case "${1:-}" in
   repro) dvc repro && echo "setup: the report is at $PWD/$(report_path)" ;;

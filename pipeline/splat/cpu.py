@@ -3,8 +3,9 @@ wrapped for autograd.
 
 The sources (csrc/project.cpp, csrc/rasterize.cpp) are compiled with g++ and OpenMP through ninja the first time it is
 needed and cached under $TORCH_EXTENSIONS_DIR (default ~/.cache/torch_extensions), in a folder named by the sources'
-content: every checkout of the same kernel shares one build (ninja rebuilds when a source's path changes), and a
-changed source builds anew. It registers torch ops under torch.ops.grasplat_splat.
+content and the torch installation they build against: every checkout of the same kernel in one environment shares
+one build (ninja rebuilds when a source's path or the compile command changes, as another environment's torch headers
+do), and a changed source or another torch builds anew. It registers torch ops under torch.ops.grasplat_splat.
 """
 
 from __future__ import annotations
@@ -46,8 +47,9 @@ def load_kernel() -> None:
 
 
 def build_folder() -> Path:
-    """The build folder of these sources' content, holding a copy of them."""
-    digest = hashlib.sha256(b"".join(path.read_bytes() for path in SOURCES)).hexdigest()[:16]
+    """The build folder of these sources' content and this torch installation, holding a copy of the sources."""
+    torch_install = f"{torch.__version__} {Path(torch.__file__).parent.resolve()}".encode()
+    digest = hashlib.sha256(b"".join(path.read_bytes() for path in SOURCES) + torch_install).hexdigest()[:16]
     root = Path(os.environ.get("TORCH_EXTENSIONS_DIR") or Path.home() / ".cache" / "torch_extensions")
     folder = root / f"grasplat_splat_cpu-{digest}"
     for path in SOURCES:

@@ -5,7 +5,8 @@
 // its radius touches; each tile's list is sorted front to back by depth; pixels composite their
 // tile's list with alpha = min(0.999, o exp(-sigma)), skip alpha < 1/255 and stop before the
 // transmittance would reach 1e-4. The backward pass walks each pixel's list back to front,
-// recovering the transmittance by division as gsplat does. Gradients are written per tile and
+// recovering the transmittance by division as gsplat does. Both passes take a tile row's 16 pixels
+// together (struct Row) with each pixel's arithmetic unchanged. Gradients are written per tile and
 // Gaussian (no races, deterministic) and summed per Gaussian afterwards.
 #include <ATen/Dispatch.h>
 #include <ATen/Parallel.h>
@@ -100,11 +101,31 @@ std::vector<T> gather_tile(const T* m, const T* con, const T* col, const T* op, 
   return buf;
 }
 
+// One tile row's pixels, composited or walked back together: each Gaussian's sigma at every pixel of the row
+// first (branch-free, so the compiler vectorises it), then the per-pixel work of those it reaches, pixel by pixel.
+// Every pixel sees the same operations in the same order as alone, so the results are the same to the bit.
 template <typename T>
-inline T sigma_at(const T* b, T px, T py, T& dx, T& dy) {
-  dx = px - b[0], dy = py - b[1];
-  return T(0.5) * (b[2] * dx * dx + b[4] * dy * dy) + b[3] * dx * dy;
-}
+struct Row {
+  T px[TILE], dx[TILE], sigma[TILE];
+  int32_t hit[TILE];
+
+  Row(int64_t x0) {
+    for (int64_t l = 0; l < TILE; ++l) px[l] = (x0 + l) + T(0.5);
+  }
+
+  // sigma of Gaussian b at each pixel of row py; hit: reachable (alpha can pass 1/255) where open; true if any.
+  bool reach(const T* b, T py, const int32_t* open) {
+    const T dy = py - b[1], yy = b[4] * dy * dy;
+    int32_t any = 0;
+    for (int64_t l = 0; l < TILE; ++l) {
+      dx[l] = px[l] - b[0];
+      sigma[l] = T(0.5) * (b[2] * dx[l] * dx[l] + yy) + b[3] * dx[l] * dy;
+      hit[l] = open[l] & !(sigma[l] < 0) & !(sigma[l] > b[6]);
+      any |= hit[l];
+    }
+    return any != 0;
+  }
+};
 
 template <typename T>
 void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors,
@@ -121,72 +142,90 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
   T* a = alpha.data_ptr<T>();
   int32_t* l = last.data_ptr<int32_t>();
   at::parallel_for(0, g.cams * g.tiles(), 1, [&](int64_t i0, int64_t i1) {
-    std::vector<T> acc(D);
+    std::vector<T> acc(TILE * D);
     for (int64_t i = i0; i < i1; ++i) {
       const int64_t c = i / g.tiles(), t = i % g.tiles();
-      const int64_t x0 = (t % g.tiles_x) * TILE, y0 = (t / g.tiles_x) * TILE;
+      const int64_t x0 = (t % g.tiles_x) * TILE, y0 = (t / g.tiles_x) * TILE, lanes = std::min(TILE, width - x0);
       const int64_t start = off[i], count = off[i + 1] - off[i];
       auto buf = gather_tile<T>(m + c * N * 2, con + c * N * 3, col + c * N * D, op + c * N, id + start, count, D);
+      Row<T> row(x0);
       for (int64_t y = y0; y < std::min(height, y0 + TILE); ++y) {
-        for (int64_t x = x0; x < std::min(width, x0 + TILE); ++x) {
-          const T px = x + T(0.5), py = y + T(0.5);
-          T trans = 1;
-          int32_t last_k = -1;
-          std::fill(acc.begin(), acc.end(), T(0));
-          for (int64_t k = 0; k < count; ++k) {
-            const T* b = buf.data() + k * S;
-            T dx, dy;
-            const T sigma = sigma_at(b, px, py, dx, dy);
-            if (sigma < 0 || sigma > b[6]) continue;
-            const T al = std::min(T(ALPHA_MAX), b[5] * std::exp(-sigma));
+        const T py = y + T(0.5);
+        T trans[TILE];
+        int32_t open[TILE], last_k[TILE];
+        for (int64_t j = 0; j < TILE; ++j) trans[j] = 1, open[j] = j < lanes, last_k[j] = -1;
+        std::fill(acc.begin(), acc.end(), T(0));
+        int64_t alive = lanes;
+        for (int64_t k = 0; k < count && alive > 0; ++k) {
+          const T* b = buf.data() + k * S;
+          if (!row.reach(b, py, open)) continue;
+          for (int64_t j = 0; j < lanes; ++j) {
+            if (!row.hit[j]) continue;
+            const T al = std::min(T(ALPHA_MAX), b[5] * std::exp(-row.sigma[j]));
             if (al < T(ALPHA_MIN)) continue;
-            const T next = trans * (1 - al);
-            if (next <= T(T_MIN)) break;
-            for (int64_t d = 0; d < D; ++d) acc[d] += b[HEAD + d] * al * trans;
-            trans = next;
-            last_k = (int32_t)k;
+            const T next = trans[j] * (1 - al);
+            if (next <= T(T_MIN)) {
+              open[j] = 0, --alive;
+              continue;
+            }
+            for (int64_t d = 0; d < D; ++d) acc[j * D + d] += b[HEAD + d] * al * trans[j];
+            trans[j] = next;
+            last_k[j] = (int32_t)k;
           }
-          const int64_t p = (c * height + y) * width + x;
-          for (int64_t d = 0; d < D; ++d) o[p * D + d] = acc[d];
-          a[p] = 1 - trans;
-          l[p] = last_k;
+        }
+        for (int64_t j = 0; j < lanes; ++j) {
+          const int64_t p = (c * height + y) * width + x0 + j;
+          for (int64_t d = 0; d < D; ++d) o[p * D + d] = acc[j * D + d];
+          a[p] = 1 - trans[j];
+          l[p] = last_k[j];
         }
       }
     }
   });
 }
 
-// Gradients of one tile into its slots: per listed Gaussian, mean (2), conic (3), opacity (1), features (D).
+// Gradients of one tile into its slots: per listed Gaussian, mean (2), conic (3), opacity (1), features (D). Each
+// slot takes its pixels' terms in pixel order, as a pixel-by-pixel walk would.
 template <typename T>
-void backward_tile(const std::vector<T>& buf, int64_t count, int64_t D, int64_t x0, int64_t y0, int64_t width,
-                   int64_t height, int64_t c, const T* alpha, const int32_t* last, const T* v_out,
-                   const T* v_alpha, T* slots) {
-  const int64_t S = HEAD + D, G = 6 + D;
-  std::vector<T> behind(D);
+void backward_tile(const std::vector<T>& buf, int64_t D, int64_t x0, int64_t y0, int64_t width, int64_t height,
+                   int64_t c, const T* alpha, const int32_t* last, const T* v_out, const T* v_alpha, T* slots) {
+  const int64_t S = HEAD + D, G = 6 + D, lanes = std::min(TILE, width - x0);
+  std::vector<T> behind(TILE * D);
+  Row<T> row(x0);
   for (int64_t y = y0; y < std::min(height, y0 + TILE); ++y) {
-    for (int64_t x = x0; x < std::min(width, x0 + TILE); ++x) {
-      const int64_t p = (c * height + y) * width + x;
-      const T px = x + T(0.5), py = y + T(0.5), t_final = 1 - alpha[p];
-      T trans = t_final;
-      std::fill(behind.begin(), behind.end(), T(0));
-      for (int64_t k = last[p]; k >= 0; --k) {
-        const T* b = buf.data() + k * S;
-        T dx, dy;
-        const T sigma = sigma_at(b, px, py, dx, dy);
-        if (sigma < 0 || sigma > b[6]) continue;
-        const T vis = std::exp(-sigma), raw = b[5] * vis;
+    const T py = y + T(0.5);
+    const int64_t p0 = (c * height + y) * width + x0;
+    T t_final[TILE], trans[TILE];
+    int32_t open[TILE];
+    int64_t top = -1;
+    for (int64_t j = 0; j < TILE; ++j) {
+      t_final[j] = trans[j] = j < lanes ? 1 - alpha[p0 + j] : T(1);
+      top = std::max<int64_t>(top, j < lanes ? last[p0 + j] : -1);
+      open[j] = 0;
+    }
+    std::fill(behind.begin(), behind.end(), T(0));
+    for (int64_t k = top; k >= 0; --k) {
+      for (int64_t j = 0; j < lanes; ++j) open[j] = k <= last[p0 + j];
+      const T* b = buf.data() + k * S;
+      if (!row.reach(b, py, open)) continue;
+      T* s = slots + k * G;
+      for (int64_t j = 0; j < lanes; ++j) {
+        if (!row.hit[j]) continue;
+        const int64_t p = p0 + j;
+        const T dx = row.dx[j], dy = py - b[1];
+        const T vis = std::exp(-row.sigma[j]), raw = b[5] * vis;
         const T al = std::min(T(ALPHA_MAX), raw);
         if (al < T(ALPHA_MIN)) continue;
         const T ra = 1 / (1 - al);
-        trans *= ra;
-        const T fac = al * trans;
-        T* s = slots + k * G;
-        T v_al = t_final * ra * v_alpha[p];
+        trans[j] *= ra;
+        const T fac = al * trans[j];
+        T v_al = t_final[j] * ra * v_alpha[p];
+        T* bh = behind.data() + j * D;
         for (int64_t d = 0; d < D; ++d) {
           const T g = v_out[p * D + d];
           s[6 + d] += fac * g;
-          v_al += (b[HEAD + d] * trans - behind[d] * ra) * g;
-          behind[d] += b[HEAD + d] * fac;
+          v_al += (b[HEAD + d] * trans[j] - bh[d] * ra) * g;
+          bh[d] += b[HEAD + d] * fac;
         }
         if (raw <= T(ALPHA_MAX)) {
           const T v_sigma = -raw * v_al;
@@ -257,7 +296,7 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_bwd(
         auto buf = gather_tile<T>(means2d.data_ptr<T>() + c * N * 2, conics.data_ptr<T>() + c * N * 3,
                                   colors.data_ptr<T>() + c * N * D, opacities.data_ptr<T>() + c * N, id + off[i],
                                   count, D);
-        backward_tile<T>(buf, count, D, (t % g.tiles_x) * TILE, (t / g.tiles_x) * TILE, width, height, c,
+        backward_tile<T>(buf, D, (t % g.tiles_x) * TILE, (t / g.tiles_x) * TILE, width, height, c,
                          alpha.data_ptr<T>(), last.data_ptr<int32_t>(), vo.data_ptr<T>(), va.data_ptr<T>(),
                          slots.data() + off[i] * G);
       }

@@ -104,3 +104,14 @@ def test_kernel_gradients_match_finite_differences():
 def test_unknown_backend_is_named():
     with pytest.raises(ValueError, match="unknown rasteriser backend 'vulkan'"):
         render(*scene(1, 0), *cameras(4, 4), 4, 4, backend="vulkan")
+
+
+def test_the_build_folder_holds_the_sources_and_is_named_by_them_and_the_torch_it_builds_against(tmp_path,
+                                                                                              monkeypatch):
+    monkeypatch.setenv("TORCH_EXTENSIONS_DIR", str(tmp_path))
+    folder = cpu.build_folder()
+    assert folder.parent == tmp_path
+    assert all((folder / source.name).read_bytes() == source.read_bytes() for source in cpu.SOURCES)
+    assert cpu.build_folder() == folder
+    monkeypatch.setattr(torch, "__version__", torch.__version__ + "+another")
+    assert cpu.build_folder() != folder
