@@ -1,26 +1,8 @@
-# grasplat pipeline. `dvc repro` runs it all; `python -m stages.<name>` runs one stage.
+# grasplat pipeline. `dvc repro` runs it all; `python -m stages.<name>` runs one stage. Its first stage, `inputs`,
+# is in inputs/dvc.yaml (DVC runs it first, as every stage here depends on its output).
 # A stage whose section has `workers` lists that section's other keys one by one: how many processes run the work
 # does not change what they write, so changing it reruns nothing (tests/test_dvc_yaml.py checks the lists).
 stages:
-  inputs:
-    cmd: python -m stages.inputs
-    always_changed: true  # the files it fingerprints lie outside DVC's view; an unchanged fingerprint reruns nothing
-    deps:
-      - stages/__init__.py
-      - stages/inputs.py
-      - pipeline/__init__.py
-      - pipeline/core
-      - pipeline/steps/__init__.py
-      - pipeline/steps/inputs.py
-    params:
-      - inputs
-      - hand.model
-      - ingest.graspxl_root
-      - ingest.ycb_root
-      - synthesize.mesh_root
-      - synthesize.out_dir
-    outs:
-      - ${inputs.out_file}
   synthesize:
     cmd: python -m stages.synthesize
     deps:

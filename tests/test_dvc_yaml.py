@@ -57,14 +57,21 @@ def code_closure(module: str) -> set[str]:
     return files | {d for f in files for d in DATA_FILES.get(f, [])}
 
 
+DVC_FILES = ("dvc.yaml", "inputs/dvc.yaml")  # the pipeline, and its fingerprint stage in a lock file of its own
+
+
+def _stages() -> dict[str, dict]:
+    """Every stage of the project's dvc.yaml files, by name."""
+    return {name: body for f in DVC_FILES for name, body in yaml.safe_load((ROOT / f).read_text())["stages"].items()}
+
+
 def stage_modules() -> dict[str, str]:
     """Each dvc.yaml stage's name and the module its command runs."""
-    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-    return {name: body.get("do", body)["cmd"].split("-m ")[1].split()[0] for name, body in stages.items()}
+    return {name: body.get("do", body)["cmd"].split("-m ")[1].split()[0] for name, body in _stages().items()}
 
 
 def _code_deps(name: str) -> list[str]:
-    body = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"][name]
+    body = _stages()[name]
     return [d for d in body.get("do", body)["deps"] if d.split("/")[0] in ("pipeline", "stages")]
 
 
@@ -117,8 +124,7 @@ NOT_OUTPUTS = {"workers"}  # keys that say how work runs, not what it writes: no
 
 
 def _stage_params() -> dict[str, list[str]]:
-    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-    return {name: body.get("do", body).get("params", []) for name, body in stages.items()}
+    return {name: body.get("do", body).get("params", []) for name, body in _stages().items()}
 
 
 def test_changing_how_many_workers_run_reruns_no_stage():

@@ -71,7 +71,8 @@ def tiny(tmp_path_factory) -> tuple[Path, str]:
                                        "train_objects": 1}  # an added entry, on one of the two training objects
     params["variants"] = {name: {**v, "input_size": TINY_INPUT} for name, v in params["variants"].items()}
     (root / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    (root / "dvc.lock").unlink(missing_ok=True)
+    for lock in ("dvc.lock", "inputs/dvc.lock"):
+        (root / lock).unlink(missing_ok=True)
     (root / ".venv").symlink_to(sys.prefix)  # setup.sh finds its environment installed and goes on
     _run(["git", "init", "-q"], root)
     (root / ".git/info/exclude").write_text(".venv\n")
@@ -134,7 +135,7 @@ def test_dvc_repro_runs_everything_then_skips_everything(tiny):
     _check_plots_and_metrics(tmp_path, dvc)
     second = _run(dvc + ["repro"], tmp_path)
     ran = re.findall(r"Running stage '([^']+)'", second)
-    assert ran == ["inputs"] and "didn't change, skipping" in second  # inputs fingerprints, then nothing reruns
+    assert ran == ["inputs/dvc.yaml:inputs"] and "didn't change, skipping" in second  # fingerprints, then nothing
 
 
 def _check_report(path: Path, objects: int, predictions: bool) -> None:

@@ -1,4 +1,4 @@
-"""`python -m pipeline.study [--check]`: write study/dvc.yaml and study/params.yaml (or list the stale ones)."""
+"""`python -m pipeline.study [--check]`: write the study's generated files (or list the stale ones)."""
 
 from __future__ import annotations
 

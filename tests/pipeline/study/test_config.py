@@ -25,6 +25,13 @@ def test_study_stages_are_the_defaults_run_from_study_against_the_repository_cod
                for d in s.get("do", s)["deps"])
 
 
+def test_the_study_fingerprints_its_own_inputs_from_study_against_the_repository_code():
+    inputs = study_dvcfile(yaml.safe_load((ROOT / "inputs" / "dvc.yaml").read_text()))
+    stage = inputs["stages"]["inputs"]
+    assert stage["wdir"] == ".." and stage["cmd"] == "PYTHONPATH=.. python -m stages.inputs"
+    assert inputs["vars"] == ["../params.yaml:inputs"] and "../pipeline/core" in stage["deps"]
+
+
 def test_overrides_must_name_existing_parameters_and_replace_variants_whole():
     params = {"train": {"epochs": 20, "seeds": [0]}, "variants": {"full": {"stride": 7}}}
     merged = study_params(params, {"train": {"epochs": 10}, "variants": {"a": {"stride": 14}}})
