@@ -25,10 +25,11 @@ def main(argv: list[str] | None = None) -> None:
         views = tables.read_table(section.renders_dir / "views.parquet")
         only = selection(objects.column("object_id").to_pylist(), section.only, section.shard,
                          params["shards"].count, "fit_objects.only")
-        picked = set(in_sets(objects.to_pylist(), tuple(section.splits), params["train"].zeroshot_family))
+        grasped = set(tables.read_table(section.tables_dir / "grasps.parquet").column("object_id").to_pylist())
+        picked = set(in_sets(objects.to_pylist(), tuple(section.splits), params["train"].zeroshot_family)) & grasped
         if not picked & set(section.only or picked):
             raise ValueError(f"fit_objects.splits {section.splits} and fit_objects.only {section.only} select no "
-                             "object of the objects table")
+                             "object of the objects table that has a grasp")
     except FileNotFoundError as exc:
         raise failure("fit_objects", exc) from None
     except ValueError as exc:
@@ -36,7 +37,8 @@ def main(argv: list[str] | None = None) -> None:
     with atomic.output_set(section.out_dir, OUTPUTS) as staging:
         splats, rejects = fit_objects(objects, views, pick(ObjectFitSettings, section), staging, Path.cwd(),
                                       only=only, workers=section.workers, splits=tuple(section.splits),
-                                      final_dir=section.out_dir, zeroshot_family=params["train"].zeroshot_family)
+                                      final_dir=section.out_dir, zeroshot_family=params["train"].zeroshot_family,
+                                      grasped=grasped)
         tables.write_table(splats, staging / "splats.parquet")
         tables.write_table(rejects, staging / "rejects.parquet")
     psnr = splats.column("psnr").to_pylist()

@@ -58,18 +58,20 @@ def in_sets(objects: list[dict], splits: tuple[str, ...] | None, zeroshot_family
 
 def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: Path, base: Path,
                 only: list[str] | None = None, workers: int = 1, splits: tuple[str, ...] | None = None,
-                final_dir: Path | None = None, zeroshot_family: str = "") -> tuple[pa.Table, pa.Table]:
+                final_dir: Path | None = None, zeroshot_family: str = "",
+                grasped: set[str] | None = None) -> tuple[pa.Table, pa.Table]:
     """Fit every object (or those in only, of the given sets as training sees them: train, val, test, zeroshot,
-    the generated zeroshot_family counted as zeroshot) that has object views, writing under out; returns the
-    splats table (naming the PLYs under final_dir, out when None: what out becomes once the stage's set is
-    complete) and the rejects table."""
+    the generated zeroshot_family counted as zeroshot; of grasped, when given: the objects with a grasp, the only
+    ones anything renders) that has object views, writing under out; returns the splats table (naming the PLYs
+    under final_dir, out when None: what out becomes once the stage's set is complete) and the rejects table."""
     by_object: dict[str, list[dict]] = {}
     for r in views.to_pylist():
         if r["kind"] == "object":
             by_object.setdefault(r["object_id"], []).append(r)
     rejects = Rejects("fit_objects")
     todo, rows_in = [], objects.to_pylist()
-    chosen = set(in_sets(rows_in, splits, zeroshot_family))
+    chosen = set(in_sets(rows_in, splits, zeroshot_family)) & (set(grasped) if grasped is not None else
+                                                                 {o["object_id"] for o in rows_in})
     for obj in rows_in:
         if (only is not None and obj["object_id"] not in only) or obj["object_id"] not in chosen:
             continue

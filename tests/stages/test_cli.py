@@ -198,7 +198,7 @@ def test_a_selection_of_no_object_is_an_error(example_tables, tmp_path, capsys, 
                             f"fit_objects.renders_dir={example_tables}", f"fit_objects.out_dir={tmp_path / 'f'}",
                             "fit_objects.splits=[zeroshot]", capsys=capsys)
     assert (code, line) == (1, "fit_objects failed: fit_objects.splits ['zeroshot'] and fit_objects.only [] select "
-                               "no object of the objects table")
+                               "no object of the objects table that has a grasp")
 
 
 def test_an_id_that_is_not_an_object_is_an_error_naming_the_key(example_tables, tmp_path, capsys, monkeypatch):

@@ -15,3 +15,4 @@ def test_only_the_sets_asked_for_are_fitted_as_training_sees_them(tmp_path):
     assert chosen(splits=("zeroshot",), zeroshot_family="torus").column("item").to_pylist() == ["torus_005"]
     assert chosen(splits=("train",)).column("item").to_pylist() == ["box_000", "torus_005"]
     assert chosen().num_rows == 4
+    assert chosen(grasped={"mug_001", "box_002"}).column("item").to_pylist() == ["box_002", "mug_001"]
