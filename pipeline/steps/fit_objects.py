@@ -70,8 +70,9 @@ def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: P
             by_object.setdefault(r["object_id"], []).append(r)
     rejects = Rejects("fit_objects")
     todo, rows_in = [], objects.to_pylist()
-    chosen = set(in_sets(rows_in, splits, zeroshot_family)) & (set(grasped) if grasped is not None else
-                                                                 {o["object_id"] for o in rows_in})
+    chosen = set(in_sets(rows_in, splits, zeroshot_family))
+    if grasped is not None:
+        chosen &= grasped
     for obj in rows_in:
         if (only is not None and obj["object_id"] not in only) or obj["object_id"] not in chosen:
             continue
