@@ -21,9 +21,8 @@ from pipeline.sim.robots import (
     robot_scene,
 )
 from pipeline.sim.scene import Physics
-from pipeline.sim.trial import HandControl, Protocol, deepest_contact, geom_owners, hand_object_contacts
+from pipeline.sim.trial import HandControl, Protocol, deepest_contact, geom_owners, hand_object_contacts, withdrawn
 
-WITHDRAW_STEP = 0.005  # m
 MAX_WITHDRAW = 0.04  # m the open hand may be moved back along its palm normal to clear the object
 FREE_STEP, FREE_STEPS = 0.05, 10  # rad a finger inside the object is opened by per step, and at most how often
 
@@ -61,12 +60,15 @@ class RobotRig:
         """Move the root back along the palm's normal [3] in steps until the hand at grasp [J] is no deeper in
         the object than the protocol allows (or MAX_WITHDRAW is reached)."""
         data = mujoco.MjData(self.model)
-        for k in range(int(round(MAX_WITHDRAW / WITHDRAW_STEP)) + 1):
-            place_root(self.model, self.hand, pose.mount_position - k * WITHDRAW_STEP * normal, pose.mount_quat)
+
+        def place(back: float) -> mujoco.MjData:
+            place_root(self.model, self.hand, pose.mount_position - back * normal, pose.mount_quat)
             data.qpos[self.qadr] = grasp
             mujoco.mj_forward(self.model, data)
-            if deepest_contact(self.model, data, self.owners) <= self.protocol.max_penetration_m:
-                return
+            return data
+
+        withdrawn(place, lambda d: deepest_contact(self.model, d, self.owners), self.protocol.max_penetration_m,
+                  MAX_WITHDRAW)
 
     def _free_fingers(self, pose: Retargeted, grasp: np.ndarray, sign: np.ndarray) -> np.ndarray:
         """grasp [J] with each finger that is deeper in the object than the protocol allows opened along its

@@ -24,7 +24,15 @@ from pipeline.sim.robot_rig import RobotRig
 from pipeline.sim.robots import ROBOTS
 from pipeline.sim.scene import Physics, add_capsule_hand, add_object, capsule_control, new_spec
 from pipeline.sim.softhand import SoftHandSettings, add_softhand, softhand_control, softhand_pose
-from pipeline.sim.trial import HandControl, Protocol, TrialResult, deepest_contact, geom_owners, run_trial
+from pipeline.sim.trial import (
+    HandControl,
+    Protocol,
+    TrialResult,
+    deepest_contact,
+    geom_owners,
+    run_trial,
+    withdrawn,
+)
 
 BUILT_IN_HANDS = ("mano_capsule", "softhand")  # hands that need no model files
 HANDS = (*BUILT_IN_HANDS, *ROBOTS)  # and Menagerie's, read from a menagerie root
@@ -134,14 +142,16 @@ class TrialRunner:
         the open hand is no deeper in the object than the protocol allows: it is larger than MANO's hand and its
         straight open fingers can cut through an object that MANO's curled ones wrap around."""
         position, rotation = softhand_pose(self.posed(g)[0], self.side, self.softhand.tilt_deg)
-        steps = int(round(self.softhand.max_withdraw / 0.005))
-        for k in range(steps + 1):
-            spec = self.softhand_scene(position, rotation, parts, 0.005 * k)
+
+        def place(back: float) -> tuple[mujoco.MjSpec, mujoco.MjModel, mujoco.MjData]:
+            spec = self.softhand_scene(position, rotation, parts, back)
             model = spec.compile()
             data = mujoco.MjData(model)
             mujoco.mj_forward(model, data)
-            if deepest_contact(model, data, geom_owners(model)) <= self.protocol.max_penetration_m:
-                break
+            return spec, model, data
+
+        spec, model, _ = withdrawn(place, lambda p: deepest_contact(p[1], p[2], geom_owners(p[1])),
+                                   self.protocol.max_penetration_m, self.softhand.max_withdraw)
         return spec, model
 
     def robot_placed(self, g: GraspToTest, parts: list, hand: str) -> tuple[mujoco.MjModel, HandControl, np.ndarray]:

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import mujoco
 import numpy as np
@@ -101,6 +103,20 @@ def hand_object_contacts(model: mujoco.MjModel, data: mujoco.MjData, owners: lis
 def deepest_contact(model: mujoco.MjModel, data: mujoco.MjData, owners: list[str]) -> float:
     """How deep (m) the hand's geoms are in the object's, 0 when apart."""
     return max([0.0] + [-d for _, d in hand_object_contacts(model, data, owners)])
+
+
+Placed = TypeVar("Placed")
+WITHDRAW_STEP = 0.005  # m between the positions a hand is tried at while it is moved back to clear the object
+
+
+def withdrawn(place: Callable[[float], Placed], depth: Callable[[Placed], float], limit: float, reach: float) -> Placed:
+    """The first of place(0), place(WITHDRAW_STEP), ... place(reach) (metres back) whose depth (m) in the object
+    is at most limit, else the last."""
+    for k in range(int(round(reach / WITHDRAW_STEP)) + 1):
+        placed = place(k * WITHDRAW_STEP)
+        if depth(placed) <= limit:
+            break
+    return placed
 
 
 def _rotation_deg(q0: np.ndarray, q1: np.ndarray) -> float:

@@ -11,7 +11,7 @@ from pipeline.sim.capsule_hand import palm_normal
 from pipeline.sim.robots import ROBOTS, hinge_joints
 from pipeline.sim.runner import TrialRunner, ground_truth, scene_xml
 from pipeline.sim.scene import Physics
-from pipeline.sim.trial import Protocol
+from pipeline.sim.trial import Protocol, withdrawn
 
 
 def _rates(runner, grasps, parts, depth):
@@ -79,3 +79,15 @@ def test_a_robot_hand_without_a_menagerie_root_says_what_it_needs(box_grasps, op
     _, t, parts, depth = box_grasps
     with pytest.raises(ValueError, match="simulate.menagerie_root"):
         TrialRunner(open_hand, Physics(), Protocol()).model_and_control(ground_truth(t.grasps)[0], parts, "shadow")
+
+
+def test_withdrawn_stops_at_the_first_clear_position_or_at_its_reach():
+    tried = []
+
+    def place(back):
+        tried.append(back)
+        return back
+
+    assert withdrawn(place, lambda back: 0.012 - back, 0.001, 0.04) == pytest.approx(0.015)
+    assert tried == pytest.approx([0.0, 0.005, 0.01, 0.015])
+    assert withdrawn(lambda back: back, lambda back: 1.0, 0.001, 0.04) == pytest.approx(0.04)
