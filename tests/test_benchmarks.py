@@ -19,6 +19,7 @@ SMALL = {  # the smallest arguments that still run every measured path of each b
     "bench_projection": ["--counts", "500", "--repeats", "2"],
     "bench_fit_objects": ["--objects", "1", "--iterations", "20", "--baseline-steps", "2"],
     "bench_feature_cache": ["--images", "4", "--size", "56", "--epochs", "1", "--batch", "2"],
+    "bench_dvc_noop": ["--stages", "3", "--repeats", "1"],
 }
 ON_THE_TINY_RUN = {"bench_trials", "bench_robot_trials"}  # read a run's tables: tests/test_pipeline_e2e.py runs
 # them on the tiny run's
