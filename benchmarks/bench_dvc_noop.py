@@ -1,11 +1,11 @@
 """A no-op `dvc repro` on generated DVC projects: what stages, code folders, files and params reads cost DVC.
 
-Baseline (same run): a project of the study's shape, as `study/dvc.yaml` has it: 36 stages and the always-changed
-`inputs` stage, each stage depending on 10 code folders, on the outputs of up to 4 earlier stages (folders of 40
-files) and on its section of a 285-line params.yaml. Each variant changes one thing (fewer stages, JSON params,
-no code folders, one file per output); the last changes all four, and the floor is the `inputs` stage alone.
-No command runs but `inputs`: every stage is recorded with `dvc commit`, then `dvc repro` is timed in rounds
-that visit every project once each.
+Baseline (same run): a project of the study's shape: 36 stages (the study has 35) and the always-changed `inputs`
+stage, each stage depending on 10 code folders, on the outputs of up to 4 earlier stages (folders of 40 files)
+and on its section of a 280-line params.yaml (the study's has 285). Each variant changes one thing (fewer
+stages, JSON params, no code folders, one file per output); the last changes all four, and the floor is the
+`inputs` stage alone. No command runs but `inputs`: every stage is recorded with `dvc commit`, then `dvc repro`
+is timed in rounds that visit every project once each.
 Run: `python -m benchmarks.bench_dvc_noop` (about 5 minutes).
 """
 
@@ -101,7 +101,7 @@ def noop_seconds(root: Path) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--stages", type=int, default=36, help="the baseline's stages besides inputs (the study's 36)")
+    parser.add_argument("--stages", type=int, default=36, help="the baseline's stages besides inputs")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="bench_dvc_") as tmp:
         projects = {shape: Path(tmp, f"p{k}") for k, shape in enumerate(shapes(args.stages))}
