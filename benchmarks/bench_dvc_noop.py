@@ -28,7 +28,7 @@ import yaml
 class Shape:
     """One generated project: its stage count, code folders per stage, files per output, params format."""
     name: str
-    stages: int = 36
+    stages: int
     code_deps: int = 10
     files: int = 40
     params: str = "yaml"
