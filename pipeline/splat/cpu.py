@@ -3,9 +3,11 @@ wrapped for autograd.
 
 The sources (csrc/project.cpp, csrc/rasterize.cpp) are compiled with g++ and OpenMP through ninja the first time it is
 needed and cached under $TORCH_EXTENSIONS_DIR (default ~/.cache/torch_extensions), in a folder named by the sources'
-content and the torch installation they build against: every checkout of the same kernel in one environment shares
-one build (ninja rebuilds when a source's path or the compile command changes, as another environment's torch headers
-do), and a changed source or another torch builds anew. It registers torch ops under torch.ops.grasplat_splat.
+content and the torch installation they build against, by the path this process imported it from: every checkout of
+the same kernel that reaches one environment by one path shares one build, and a changed source, another torch or
+another path to it (a symlinked .venv) builds its own. ninja rebuilds whenever the compile command changes, and the
+command names torch's headers by that path, so two paths sharing one folder would rebuild it for each in turn. It
+registers torch ops under torch.ops.grasplat_splat.
 """
 
 from __future__ import annotations
@@ -47,8 +49,9 @@ def load_kernel() -> None:
 
 
 def build_folder() -> Path:
-    """The build folder of these sources' content and this torch installation, holding a copy of the sources."""
-    torch_install = f"{torch.__version__} {Path(torch.__file__).parent.resolve()}".encode()
+    """The build folder of these sources' content and this torch installation (by the path it was imported from),
+    holding a copy of the sources."""
+    torch_install = f"{torch.__version__} {Path(torch.__file__).parent}".encode()
     digest = hashlib.sha256(b"".join(path.read_bytes() for path in SOURCES) + torch_install).hexdigest()[:16]
     root = Path(os.environ.get("TORCH_EXTENSIONS_DIR") or Path.home() / ".cache" / "torch_extensions")
     folder = root / f"grasplat_splat_cpu-{digest}"

@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import pytest
 import torch
 
@@ -108,10 +110,15 @@ def test_unknown_backend_is_named():
 
 def test_the_build_folder_holds_the_sources_and_is_named_by_them_and_the_torch_it_builds_against(tmp_path,
                                                                                               monkeypatch):
-    monkeypatch.setenv("TORCH_EXTENSIONS_DIR", str(tmp_path))
+    monkeypatch.setenv("TORCH_EXTENSIONS_DIR", str(tmp_path / "builds"))
     folder = cpu.build_folder()
-    assert folder.parent == tmp_path
+    assert folder.parent == tmp_path / "builds"
     assert all((folder / source.name).read_bytes() == source.read_bytes() for source in cpu.SOURCES)
     assert cpu.build_folder() == folder
+    link = tmp_path / "linked-site-packages"  # the same torch reached through a symlink, as from a symlinked .venv
+    link.symlink_to(Path(torch.__file__).parent.parent)
+    monkeypatch.setattr(torch, "__file__", str(link / "torch" / "__init__.py"))
+    other_path = cpu.build_folder()
+    assert other_path != folder  # its compile command names other header paths: a folder of its own
     monkeypatch.setattr(torch, "__version__", torch.__version__ + "+another")
-    assert cpu.build_folder() != folder
+    assert cpu.build_folder() not in (folder, other_path)
