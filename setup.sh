@@ -56,7 +56,10 @@ report_path() {  # the report named in a params file (default params.yaml)
 
 install_system_packages
 make_venv
-export PATH="$PWD/.venv/bin:$PATH" VIRTUAL_ENV="$PWD/.venv"
+# the environment by its real path: a symlinked .venv (the end-to-end test's) then shares the C++ kernel's build
+# with the environment it links to (pipeline/splat/cpu.py) instead of compiling its own
+VENV="$(cd .venv && pwd -P)"
+export PATH="$VENV/bin:$PATH" VIRTUAL_ENV="$VENV"
 export DVC_NO_ANALYTICS=1
 # Python's default: a module's bytecode is cached the first time it is imported, so the few thousand modules the
 # pipeline imports are compiled once and the other twenty thousand installed ones never (pip ran with --no-compile);
