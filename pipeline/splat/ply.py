@@ -7,8 +7,10 @@ then any extra per-Gaussian properties (a face index, say). Header comments and 
 INRIA-layout file read and written back comes out byte for byte. Opacity is a logit,
 scales are logs, rot is an unnormalised w, x, y, z quaternion; colour = 0.28209479 * SH0 + 0.5.
 Infinite opacity logits, which some real files hold, are clamped to +-OPACITY_LOGIT_LIMIT; NaN
-anywhere, or infinity elsewhere, is refused. Read also: big-endian and ASCII files, elements before or after
-the vertex element, other property types, and SuperSplat's compressed layout (pipeline.splat.compressed).
+anywhere, or infinity elsewhere, is refused, as are element lines without a row count, a property named twice,
+normals short of nx, ny and nz, and paths that are not regular files (a FIFO is never opened). Read also:
+big-endian and ASCII files, elements before or after the vertex element, other property types, and SuperSplat's
+compressed layout (pipeline.splat.compressed).
 """
 
 from __future__ import annotations
@@ -90,11 +92,13 @@ def _header(raw: bytes) -> tuple[str, list[_Element], int]:
     if not raw.startswith(b"ply") or newline < 0:
         raise PlyError("not a PLY file (no 'ply' magic or no end_header)")
     lines = raw[:end].decode("ascii", errors="replace").splitlines()
-    fmt = next((ln.split()[1] for ln in lines if ln.startswith("format ")), "")
+    fmt = next((ln.split()[1] for ln in lines if ln.split()[:1] == ["format"] and len(ln.split()) > 1), "")
     elements: list[_Element] = []
     for ln in lines:
         words = ln.split()
-        if words[:1] == ["element"] and len(words) == 3:
+        if words[:1] == ["element"]:
+            if len(words) != 3 or not words[2].isdigit():
+                raise PlyError(f"malformed element line {ln!r} (element <name> <row count>)")
             elements.append(_Element(words[1], int(words[2])))
         elif words[:1] == ["property"] and elements:
             is_list = words[1:2] == ["list"]
@@ -105,6 +109,8 @@ def _header(raw: bytes) -> tuple[str, list[_Element], int]:
                 raise PlyError(f"unknown property type {next(t for t in types if t not in _TYPES)!r}")
             if is_list:
                 elements[-1].layout.append((_TYPES[words[2]], _TYPES[words[3]]))
+            elif words[2] in {name for name, _ in elements[-1].props}:
+                raise PlyError(f"property {words[2]!r} appears twice in element '{elements[-1].name}'")
             else:
                 elements[-1].props.append((words[2], _TYPES[words[1]]))
                 elements[-1].layout.append((None, _TYPES[words[1]]))
@@ -198,11 +204,9 @@ def _checked(data: np.ndarray, path: Path) -> np.ndarray:
     return np.clip(data["opacity"].astype(np.float32), -OPACITY_LOGIT_LIMIT, OPACITY_LOGIT_LIMIT)
 
 
-def read_ply(path: Path) -> Splats:
-    """Read a 3DGS PLY: the INRIA layout (binary of either endianness, or ASCII) or SuperSplat's compressed
-    layout (decompressed); raises PlyError naming the problem."""
-    path = Path(path)
-    raw = path.read_bytes()
+def _gaussian_rows(raw: bytes, path: Path) -> np.ndarray:
+    """The per-Gaussian rows of a PLY file's bytes: its vertex element, or SuperSplat's compressed elements
+    decompressed."""
     try:
         fmt, elements, offset = _header(raw)
     except PlyError as exc:
@@ -211,19 +215,30 @@ def read_ply(path: Path) -> Splats:
     if {"chunk", "vertex"} <= names and any(p == "packed_position" for e in elements for p, _ in e.props):
         tables = _tables(raw, fmt, elements, offset, {"chunk", "vertex", "sh"} & names, path)
         try:
-            data = compressed.decompress(tables["chunk"], tables["vertex"], tables.get("sh"), str(path))
+            return compressed.decompress(tables["chunk"], tables["vertex"], tables.get("sh"), str(path))
         except ValueError as exc:
             raise PlyError(str(exc)) from None
-    elif "vertex" in names:
-        data = _tables(raw, fmt, elements, offset, {"vertex"}, path)["vertex"]
-    else:
-        raise PlyError(f"{path}: no vertex element; not a Gaussian splat PLY")
+    if "vertex" in names:
+        return _tables(raw, fmt, elements, offset, {"vertex"}, path)["vertex"]
+    raise PlyError(f"{path}: no vertex element; not a Gaussian splat PLY")
+
+
+def read_ply(path: Path) -> Splats:
+    """Read a 3DGS PLY: the INRIA layout (binary of either endianness, or ASCII) or SuperSplat's compressed
+    layout (decompressed); raises PlyError naming the problem."""
+    path = Path(path)
+    if path.exists() and not path.is_file():  # read_bytes would wait forever on a FIFO
+        raise PlyError(f"{path}: not a regular file (a folder, a FIFO or a device)")
+    raw = path.read_bytes()
+    data = _gaussian_rows(raw, path)
     names = list(data.dtype.names)
     count = len(data)
     missing = [n for n in _REQUIRED if n not in names]
     if missing:
         raise PlyError(f"{path}: not a Gaussian splat PLY, missing {missing} (a plain point cloud?)")
     rest = _f_rest_names(names)
+    if 0 < len({"nx", "ny", "nz"} & set(names)) < 3:
+        raise PlyError(f"{path}: normals need all of nx, ny, nz, not only {sorted({'nx', 'ny', 'nz'} & set(names))}")
     k = 1 + len(rest) // 3
     if round(np.sqrt(k)) ** 2 != k:
         raise PlyError(f"{path}: {len(rest)} f_rest properties do not make a spherical-harmonic degree")

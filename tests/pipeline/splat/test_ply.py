@@ -1,3 +1,5 @@
+import os
+
 import numpy as np
 import pytest
 
@@ -200,3 +202,28 @@ def test_a_file_that_is_not_a_ply_is_named(tmp_path):
     (tmp_path / "notes.ply").write_text("hello")
     with pytest.raises(PlyError, match=r"notes\.ply: not a PLY file"):
         read_ply(tmp_path / "notes.ply")
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    (b"element vertex 3", b"element vertex -1", "malformed element line 'element vertex -1'"),
+    (b"element vertex 3", b"element vertex abc", "malformed element line"),
+    (b"element vertex 3", b"element vertex 3.0", "malformed element line"),
+    (b"element vertex 3", b"element vertex", "malformed element line"),
+    (b"property float y\n", b"property float x\n", "property 'x' appears twice in element 'vertex'"),
+    (b"property float ny\n", b"property float ky\n", r"normals need all of nx, ny, nz, not only \['nx', 'nz'\]"),
+])
+def test_a_malformed_header_is_named(tmp_path, old, new, message):
+    write_ply(_splats(n=3), tmp_path / "good.ply")
+    raw = (tmp_path / "good.ply").read_bytes()
+    assert old in raw
+    (tmp_path / "bad.ply").write_bytes(raw.replace(old, new, 1))
+    with pytest.raises(PlyError, match=rf"bad\.ply: {message}"):
+        read_ply(tmp_path / "bad.ply")
+
+
+def test_a_fifo_or_a_folder_is_refused_without_waiting(tmp_path):
+    os.mkfifo(tmp_path / "pipe.ply")  # opening it for reading would block until a writer came
+    (tmp_path / "folder.ply").mkdir()
+    for name in ("pipe.ply", "folder.ply"):
+        with pytest.raises(PlyError, match=rf"{name.replace('.', '[.]')}: not a regular file"):
+            read_ply(tmp_path / name)
