@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # One-command set-up for grasplat.
 #   bash setup.sh repro   install everything, then run the whole pipeline (dvc repro) and say where the report is
-#   bash setup.sh test    install everything, then run the full test suite
+#   bash setup.sh test    install everything, then run the full test suite on every core (GRASPLAT_TEST_WORKERS=0: one process)
 #   bash setup.sh study   install everything, then run the study (study/, 110 objects), timing each stage
 #   bash setup.sh         install only
 # As root with apt-get, missing system packages (OSMesa, EGL, GL, g++ for the CPU rasteriser) are installed first.
@@ -72,7 +72,7 @@ case "${1:-}" in
          python -m pipeline.study.timing study/stage_times.json --cwd study -- dvc repro
          mkdir -p study/published && cp study/metrics/table1.json study/published/table1.json  # the default's report shows it
          echo "setup: the study's report is at $PWD/study/$(report_path study/params.yaml)" ;;
-  test) python -m pytest ;;
+  test) python -m pytest -n "${GRASPLAT_TEST_WORKERS:-auto}" --dist loadfile --no-loadscope-reorder ;;
   "") echo "setup: done; activate with 'source .venv/bin/activate'" ;;
   *) echo "usage: bash setup.sh [repro|test|study]" >&2; exit 2 ;;
 esac

@@ -51,3 +51,10 @@ def one_object_dataset(tmp_path_factory, open_hand):
     write_catalog(root, 1, seed=0, texture_size=16)
     synthesize_dataset(root, GraspModel(open_hand), SynthSettings(attempts=1), root, Rejects("synthesize"))
     return root, ingest(root, "original", None, "auto", open_hand, 0.005, 0.2, root)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Test files holding slow tests first, each file's tests in their order: parallel workers (setup.sh test)
+    start the longest files at once instead of waiting on them at the end."""
+    slow = {item.path for item in items if item.get_closest_marker("slow")}
+    items.sort(key=lambda item: item.path not in slow)
