@@ -72,7 +72,8 @@ case "${1:-}" in
          python -m pipeline.study.timing study/stage_times.json --cwd study -- dvc repro
          mkdir -p study/published && cp study/metrics/table1.json study/published/table1.json  # the default's report shows it
          echo "setup: the study's report is at $PWD/study/$(report_path study/params.yaml)" ;;
-  test) python -m pytest -n "${GRASPLAT_TEST_WORKERS:-auto}" --dist loadfile --no-loadscope-reorder ;;
+  test) workers="${GRASPLAT_TEST_WORKERS:-$(python -m tests.workers)}"  # the CPUs usable here, one per 3 GiB
+        python -m pytest -n "$workers" --dist loadfile --no-loadscope-reorder ;;
   "") echo "setup: done; activate with 'source .venv/bin/activate'" ;;
   *) echo "usage: bash setup.sh [repro|test|study]" >&2; exit 2 ;;
 esac
