@@ -28,7 +28,8 @@ def main() -> None:
     memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     limit = (_read("/sys/fs/cgroup/memory.max") or "").strip()
     memory = min(memory, int(limit)) if limit.isdigit() else memory
-    print(worker_count(len(os.sched_getaffinity(0)), _read("/sys/fs/cgroup/cpu.max"), memory))
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1  # macOS
+    print(worker_count(cpus, _read("/sys/fs/cgroup/cpu.max"), memory))
 
 
 if __name__ == "__main__":
