@@ -91,11 +91,10 @@ def _header(raw: bytes) -> tuple[str, list[_Element], int]:
     newline = raw.find(b"\n", end) if end >= 0 else -1
     if not raw.startswith(b"ply") or newline < 0:
         raise PlyError("not a PLY file (no 'ply' magic or no end_header)")
-    lines = raw[:end].decode("ascii", errors="replace").splitlines()
-    fmt = next((ln.split()[1] for ln in lines if ln.split()[:1] == ["format"] and len(ln.split()) > 1), "")
+    lines = [(ln, ln.split()) for ln in raw[:end].decode("ascii", errors="replace").splitlines()]
+    fmt = next((words[1] for _, words in lines if words[:1] == ["format"] and len(words) > 1), "")
     elements: list[_Element] = []
-    for ln in lines:
-        words = ln.split()
+    for ln, words in lines:
         if words[:1] == ["element"]:
             if len(words) != 3 or not words[2].isdigit():
                 raise PlyError(f"malformed element line {ln!r} (element <name> <row count>)")
@@ -237,8 +236,9 @@ def read_ply(path: Path) -> Splats:
     if missing:
         raise PlyError(f"{path}: not a Gaussian splat PLY, missing {missing} (a plain point cloud?)")
     rest = _f_rest_names(names)
-    if 0 < len({"nx", "ny", "nz"} & set(names)) < 3:
-        raise PlyError(f"{path}: normals need all of nx, ny, nz, not only {sorted({'nx', 'ny', 'nz'} & set(names))}")
+    normals = {"nx", "ny", "nz"} & set(names)
+    if 0 < len(normals) < 3:
+        raise PlyError(f"{path}: normals need all of nx, ny, nz, not only {sorted(normals)}")
     k = 1 + len(rest) // 3
     if round(np.sqrt(k)) ** 2 != k:
         raise PlyError(f"{path}: {len(rest)} f_rest properties do not make a spherical-harmonic degree")
