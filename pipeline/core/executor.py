@@ -27,6 +27,7 @@ from pipeline.core.progress import Progress, configure_logging
 
 _SINGLE_THREAD = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 _PR_SET_PDEATHSIG = 1  # prctl option: the signal a process gets when its parent dies
+_CONTEXTS: dict[str, Any] = {}  # in a worker process: each map's context (None: the map has none), by map token
 
 
 @dataclass(frozen=True)
@@ -59,41 +60,60 @@ def _die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
-def _start_worker(initializer: Callable | None, initargs: tuple, parent: int = 0,
-                  level: int = logging.INFO) -> None:
+def _start_worker(token: str, context: Callable[[], Any] | None, parent: int = 0, level: int = logging.INFO) -> None:
+    """A worker process's set-up: it dies with its parent, runs one thread, logs as the parent does and builds the
+    map's context once."""
     _die_with_parent(parent)
     os.environ.update(_SINGLE_THREAD)
     configure_logging(level)  # a worker's log lines reach the parent's stderr, as the parent's do
-    if initializer is not None:
-        initializer(*initargs)
+    _CONTEXTS[token] = context() if context is not None else None
 
 
-def map_ordered(fn: Callable[[Any], Any], items: Iterable[Any], workers: int = 1,
-                initializer: Callable | None = None, initargs: tuple = (), desc: str | None = None,
-                gpu: bool = False, cost: Callable[[Any], float] | None = None) -> list[Any]:
+def _apply(fn: Callable, token: str, item: Any) -> Any:
+    """fn on item in a worker process: fn(item), or fn(context, item) where the map has a context."""
+    context = _CONTEXTS[token]
+    return fn(item) if context is None else fn(context, item)
+
+
+def map_ordered(fn: Callable[..., Any], items: Iterable[Any], workers: int = 1,
+                context: Callable[[], Any] | None = None, desc: str | None = None, gpu: bool = False,
+                cost: Callable[[Any], float] | None = None) -> list[Any]:
     """fn applied to every item, results in the items' order; workers > 1 uses local processes, the Ray
     backend one task per item (gpu: the work uses a GPU).
 
-    With desc, progress named desc advances as results arrive (pipeline.core.progress: a bar on a terminal, log
-    lines elsewhere). With cost (an estimate of an item's work, read in this process), workers start the
-    costliest items first, so that a long item does not begin last and run alone at the end.
+    With context (a picklable callable: a function, or functools.partial of one), every process that runs items
+    builds context() once and calls fn(that context, item): what a process's items share (a renderer, a hand
+    layer, settings); a context with a close() method is closed after an in-process run. With desc, progress
+    named desc advances as results arrive (pipeline.core.progress: a bar on a terminal, log lines elsewhere).
+    With cost (an estimate of an item's work, read in this process), workers start the costliest items first,
+    so that a long item does not begin last and run alone at the end.
     """
     items = list(items)
     with Progress(len(items), desc) as progress:
         if _COMPUTE[0].uses_ray() and items:
-            return _ray_map(fn, items, workers, initializer, initargs, progress, gpu, start_order(items, cost))
+            return _ray_map(fn, items, workers, context, progress, gpu, start_order(items, cost))
         if workers <= 1 or len(items) <= 1:
-            if initializer is not None:
-                initializer(*initargs)
-            return [_advance(progress, fn(item)) for item in items]
-        level = logging.getLogger().getEffectiveLevel()
+            return _in_process(fn, items, context, progress)
+        level, token = logging.getLogger().getEffectiveLevel(), uuid.uuid4().hex
         with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"), initializer=_start_worker,
-                                 initargs=(initializer, initargs, os.getpid(), level)) as pool:
-            futures = {pool.submit(fn, items[k]): k for k in start_order(items, cost)}
+                                 initargs=(token, context, os.getpid(), level)) as pool:
+            futures = {pool.submit(_apply, fn, token, items[k]): k for k in start_order(items, cost)}
             results: list[Any] = [None] * len(items)
             for future in as_completed(futures):
                 results[futures[future]] = _advance(progress, future.result())
             return results
+
+
+def _in_process(fn: Callable, items: list, context: Callable[[], Any] | None, progress: Progress) -> list:
+    """fn on every item in this process, with the context built once (and closed after, when it can be)."""
+    if context is None:
+        return [_advance(progress, fn(item)) for item in items]
+    shared = context()
+    try:
+        return [_advance(progress, fn(shared, item)) for item in items]
+    finally:
+        if hasattr(shared, "close"):
+            shared.close()
 
 
 def start_order(items: list, cost: Callable[[Any], float] | None) -> list[int]:
@@ -109,21 +129,17 @@ def _advance(progress: Progress, result: Any) -> Any:
     return result
 
 
-_RAY_STARTED: set[str] = set()  # in a Ray worker: the map calls whose initializer has run there
-
-
-def _ray_task(token: str, setup: bytes, cwd: str, fn: Callable, item: bytes) -> bytes:
-    """One item in a Ray worker. Everything crosses as pickles, as with worker processes: Ray's own zero-copy
-    arrays are read-only."""
-    if token not in _RAY_STARTED:
+def _ray_task(token: str, context: bytes, cwd: str, fn: Callable, item: bytes) -> bytes:
+    """One item in a Ray worker, which builds the map's context at its first item. Everything crosses as pickles,
+    as with worker processes: Ray's own zero-copy arrays are read-only."""
+    if token not in _CONTEXTS:
         os.chdir(cwd)  # paths are relative to the driver's project folder
-        _start_worker(*pickle.loads(setup))
-        _RAY_STARTED.add(token)
-    return pickle.dumps(fn(pickle.loads(item)))
+        _start_worker(token, pickle.loads(context))
+    return pickle.dumps(_apply(fn, token, pickle.loads(item)))
 
 
-def _ray_map(fn: Callable, items: list, workers: int, initializer: Callable | None, initargs: tuple,
-             progress: Progress, gpu: bool, order: list[int]) -> list:
+def _ray_map(fn: Callable, items: list, workers: int, context: Callable[[], Any] | None, progress: Progress,
+             gpu: bool, order: list[int]) -> list:
     import ray
 
     compute = _COMPUTE[0]
@@ -132,9 +148,9 @@ def _ray_map(fn: Callable, items: list, workers: int, initializer: Callable | No
         local = {} if address else {"num_cpus": max(1, workers), "include_dashboard": False}
         ray.init(address=address, log_to_driver=False, **local)
     task = ray.remote(_ray_task).options(num_cpus=1, num_gpus=compute.gpus_per_task if gpu else 0)
-    setup = ray.put(pickle.dumps((initializer, initargs)))
+    shared = ray.put(pickle.dumps(context))
     token = uuid.uuid4().hex
-    submitted = {k: task.remote(token, setup, os.getcwd(), fn, pickle.dumps(items[k])) for k in order}
+    submitted = {k: task.remote(token, shared, os.getcwd(), fn, pickle.dumps(items[k])) for k in order}
     refs = [submitted[k] for k in range(len(items))]
     pending = list(refs)
     while pending:

@@ -4,6 +4,8 @@ its PLY and side-by-side sheet written as it finishes, and the splats and reject
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import pyarrow as pa
@@ -19,18 +21,27 @@ from pipeline.splat.ply import write_ply
 
 log = logging.getLogger("grasplat.fit_objects")
 
-_WORKER: dict = {}
+
+@dataclass(frozen=True)
+class FitJob:
+    """What a process's fits share: the settings, the folder written into and the one it becomes."""
+
+    settings: ObjectFitSettings
+    out: Path
+    base: Path
+    final: Path
 
 
-def _init_worker(s: ObjectFitSettings, out: Path, base: Path, threads: int, final: Path) -> None:
+def fit_job(s: ObjectFitSettings, out: Path, base: Path, threads: int, final: Path) -> FitJob:
+    """A process's fit settings, on threads torch threads (0: as many as torch takes)."""
     if threads:
         torch.set_num_threads(threads)
-    _WORKER.update(settings=s, out=out, base=base, final=final)
+    return FitJob(s, out, base, final)
 
 
-def _fit_task(item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
+def _fit_task(job: FitJob, item: tuple[dict, list[dict]]) -> tuple[dict | None, list[tuple]]:
     obj, rows = item
-    s, out, base, final = _WORKER["settings"], _WORKER["out"], _WORKER["base"], _WORKER["final"]
+    s, out, base, final = job.settings, job.out, job.base, job.final
     problems = Rejects("fit_objects")
     object_id = obj["object_id"]
     try:
@@ -81,7 +92,7 @@ def fit_objects(objects: pa.Table, views: pa.Table, s: ObjectFitSettings, out: P
         else:
             rejects.add("object", obj["object_id"], obj["mesh_path"], "no object views (rejected or not rendered)")
     threads = 1 if workers > 1 else 0
-    results = map_ordered(_fit_task, todo, workers, _init_worker, (s, out, base, threads, final_dir or out),
+    results = map_ordered(_fit_task, todo, workers, partial(fit_job, s, out, base, threads, final_dir or out),
                           desc="fit_objects", gpu=True)
     rows = []
     for row, problems in results:

@@ -4,6 +4,8 @@ over the executor, with the views, view_images, hand_poses and rejects tables.""
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -25,20 +27,34 @@ def _start_poses(sequences: pa.Table) -> dict[str, tuple[np.ndarray, np.ndarray]
     return {r["sequence_id"]: (np.asarray(r["object_rot"]), np.asarray(r["object_trans"])) for r in first}
 
 
-_WORKER: dict = {}
+@dataclass
+class RenderJob:
+    """What a process's objects share: one renderer and hand layer, reused for every object it renders, and the
+    grasps, start poses and folders."""
+
+    renderer: Renderer
+    layer: HandLayer
+    asset: HandAsset
+    settings: RenderSettings
+    grasps: dict
+    starts: dict
+    out: Path
+    base: Path
+
+    def close(self) -> None:
+        self.renderer.close()
 
 
-def _init_worker(asset: HandAsset, s: RenderSettings, grasps: dict, starts: dict, out: Path, base: Path) -> None:
-    """Per process: one renderer and hand layer, reused for every object the process renders."""
-    _WORKER.update(renderer=Renderer(s.size, s.size, s.fov_deg, s.supersample), layer=HandLayer(asset), asset=asset,
-                   settings=s, grasps=grasps, starts=starts, out=out, base=base)
+def render_job(asset: HandAsset, s: RenderSettings, grasps: dict, starts: dict, out: Path, base: Path) -> RenderJob:
+    """A process's renderer and hand layer, with what its objects share."""
+    return RenderJob(Renderer(s.size, s.size, s.fov_deg, s.supersample), HandLayer(asset), asset, s, grasps, starts,
+                     out, base)
 
 
-def _render_task(obj: dict) -> tuple[list[dict], list[tuple]]:
-    w = _WORKER
+def _render_task(job: RenderJob, obj: dict) -> tuple[list[dict], list[tuple]]:
     problems = Rejects("render")
-    rows = _render_one(w["renderer"], w["layer"], w["asset"], obj, w["grasps"].get(obj["object_id"], []),
-                       w["starts"], w["settings"], w["base"], problems, w["out"] / "sheets" / f"{obj['object_id']}.png")
+    rows = _render_one(job.renderer, job.layer, job.asset, obj, job.grasps.get(obj["object_id"], []), job.starts,
+                       job.settings, job.base, problems, job.out / "sheets" / f"{obj['object_id']}.png")
     return rows, problems.rows
 
 
@@ -69,11 +85,9 @@ def render_dataset(objects: pa.Table, grasps: pa.Table, sequences: pa.Table, ass
         finally:
             renderer.close()
     todo = [o for o in objects.to_pylist() if only is None or o["object_id"] in only]
-    results = map_ordered(_render_task, todo, workers, _init_worker,
-                          (asset, s, by_object, _start_poses(sequences), out, base), desc="render",
-                          gpu=os.environ.get("PYOPENGL_PLATFORM") == "egl")
-    if "renderer" in _WORKER:  # the work ran in this process
-        _WORKER.pop("renderer").close()
+    results = map_ordered(_render_task, todo, workers, partial(render_job, asset, s, by_object,
+                                                               _start_poses(sequences), out, base),
+                          desc="render", gpu=os.environ.get("PYOPENGL_PLATFORM") == "egl")
     for obj_rows, problems in results:
         rows += obj_rows
         for problem in problems:

@@ -3,6 +3,8 @@ executor, the grasp accuracy per variant, hand and split, and MJCF scenes of cho
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import pyarrow as pa
@@ -34,27 +36,32 @@ def trials_table(rows: list[dict]) -> pa.Table:
     return tables.build_table(tables.TRIALS, tables.rows_to_columns(tables.TRIALS, rows))
 
 
-_WORKER: dict = {}
+@dataclass
+class TrialJob:
+    """What a process's objects share: one trial runner, the hands to try and the project folder."""
+
+    runner: TrialRunner
+    hands: tuple[str, ...]
+    base: Path
 
 
-def _init_worker(asset: HandAsset, physics: Physics, protocol: Protocol, hands: tuple, base: Path,
-                 menagerie_root: Path | None) -> None:
-    _WORKER.update(runner=TrialRunner(asset, physics, protocol, menagerie_root=menagerie_root), hands=hands,
-                   base=base)
+def trial_job(asset: HandAsset, physics: Physics, protocol: Protocol, hands: tuple[str, ...], base: Path,
+              menagerie_root: Path | None) -> TrialJob:
+    """A process's trial runner (its hand layer, and each Menagerie hand's rig once it is first used)."""
+    return TrialJob(TrialRunner(asset, physics, protocol, menagerie_root=menagerie_root), hands, base)
 
 
-def _object_task(job: tuple) -> list[dict]:
+def _object_task(job: TrialJob, item: tuple) -> list[dict]:
     """Every trial of one object; a scene or a trial that cannot run is recorded as a failed trial of its own
     kind (sim_error), not the end of the stage."""
-    obj, collision_row, tests = job
-    base, runner, hands = _WORKER["base"], _WORKER["runner"], _WORKER["hands"]
+    obj, collision_row, tests = item
     try:
-        mesh = meshes.load_object_mesh(obj, base)
+        mesh = meshes.load_object_mesh(obj, job.base)
         mesh.merge_vertices(merge_tex=True, merge_norm=True)
-        depth, parts = MeshDepth(mesh), load_parts(collision_row, base)
+        depth, parts = MeshDepth(mesh), load_parts(collision_row, job.base)
     except Exception:  # the per-object boundary: a mesh or collision part that cannot be loaded
-        return [trial_row(g, hand, TrialResult.invalid("sim_error")) for g in tests for hand in hands]
-    return [trial_row(g, hand, _trial(runner, g, parts, depth, hand)) for g in tests for hand in hands]
+        return [trial_row(g, hand, TrialResult.invalid("sim_error")) for g in tests for hand in job.hands]
+    return [trial_row(g, hand, _trial(job.runner, g, parts, depth, hand)) for g in tests for hand in job.hands]
 
 
 def _trial(runner: TrialRunner, g: GraspToTest, parts, depth: MeshDepth, hand: str) -> TrialResult:
@@ -75,9 +82,9 @@ def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], a
         mine = [g for g in tests if g.object_id == obj["object_id"]]
         if mine and obj["object_id"] in parts:
             jobs.append((obj, parts[obj["object_id"]], mine))
-    rows = map_ordered(_object_task, jobs, workers, _init_worker,
-                       (asset, physics, protocol, tuple(hands), base, menagerie_root), desc="simulate",
-                       cost=lambda job: len(job[2]))  # objects with the most grasps to try start first
+    rows = map_ordered(_object_task, jobs, workers,
+                       partial(trial_job, asset, physics, protocol, tuple(hands), base, menagerie_root),
+                       desc="simulate", cost=lambda job: len(job[2]))  # objects with the most grasps start first
     return trials_table([r for chunk in rows for r in chunk])
 
 

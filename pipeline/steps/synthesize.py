@@ -7,6 +7,8 @@ import dataclasses
 import io
 from collections import Counter
 from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -85,10 +87,9 @@ def synthesize_dataset(root: Path, model: GraspModel, settings: SynthSettings, b
     entries, problems = graspxl.find_objects(root)
     for item, path, reason in problems:
         rejects.add("object", item, display_path(path, base), reason)
-    setup = (model, settings, Path(root), dataset, base, sheet_dir, validator)
+    job = partial(GraspJob, model, settings, Path(root), dataset, base, sheet_dir, validator)
     rows = []
-    for obj_rows, problem in map_ordered(_object_task, entries, workers, _init_worker, setup, desc="grasps",
-                                         cost=_mesh_bytes):
+    for obj_rows, problem in map_ordered(_object_task, entries, workers, job, desc="grasps", cost=_mesh_bytes):
         rows += obj_rows
         if problem:
             rejects.add(*problem)
@@ -104,32 +105,36 @@ def _mesh_bytes(e) -> float:
         return 0.0
 
 
-_WORKER: dict = {}
+@dataclass(frozen=True)
+class GraspJob:
+    """What every object's grasping shares in one process: the hand model, the settings and where files go."""
+
+    model: GraspModel
+    settings: SynthSettings
+    root: Path
+    dataset: str
+    base: Path
+    sheet_dir: Path | None
+    validator: Callable | None
 
 
-def _init_worker(model: GraspModel, settings: SynthSettings, root: Path, dataset: str, base: Path,
-                 sheet_dir: Path | None, validator: Callable | None) -> None:
-    _WORKER.update(model=model, settings=settings, root=root, dataset=dataset, base=base, sheet_dir=sheet_dir,
-                   validator=validator)
-
-
-def _object_task(e) -> tuple[list[dict], tuple | None]:
+def _object_task(job: GraspJob, e) -> tuple[list[dict], tuple | None]:
     """The try rows of one object (a graspxl entry) and its reject (kind, item, file, reason), if any; on one
     torch thread wherever it runs, so the bytes do not depend on the backend or the number of workers."""
-    w, threads = _WORKER, torch.get_num_threads()
+    threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
-        return _grasp_entry(e, w)
+        return _grasp_entry(job, e)
     finally:
         torch.set_num_threads(threads)
 
 
-def _grasp_entry(e, w: dict) -> tuple[list[dict], tuple | None]:
+def _grasp_entry(job: GraspJob, e) -> tuple[list[dict], tuple | None]:
     try:
         obj = load_grasp_object(e.object_id, e.mesh_path)
     except meshes.MeshError as exc:
-        return [], ("object", e.object_id, display_path(e.mesh_path, w["base"]), str(exc))
-    folder = w["root"] / w["dataset"] / e.size_class / e.object_id
-    checked = dataclasses.replace(w["settings"], validate=w["validator"](obj)) if w["validator"] else w["settings"]
-    obj_rows, problem = _grasp_one(w["model"], obj, folder, checked, w["base"], w["sheet_dir"])
-    return obj_rows, ("object", e.object_id, display_path(e.mesh_path, w["base"]), problem) if problem else None
+        return [], ("object", e.object_id, display_path(e.mesh_path, job.base), str(exc))
+    folder = job.root / job.dataset / e.size_class / e.object_id
+    checked = dataclasses.replace(job.settings, validate=job.validator(obj)) if job.validator else job.settings
+    obj_rows, problem = _grasp_one(job.model, obj, folder, checked, job.base, job.sheet_dir)
+    return obj_rows, ("object", e.object_id, display_path(e.mesh_path, job.base), problem) if problem else None

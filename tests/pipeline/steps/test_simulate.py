@@ -12,10 +12,10 @@ def _grasp() -> GraspToTest:
                        hand_rot=None, hand_pose=None, betas=None, hand_trans=None)
 
 
-def test_an_object_whose_scene_cannot_be_built_gives_failed_trials_of_their_own_kind(tmp_path, monkeypatch):
-    monkeypatch.setattr(step, "_WORKER", {"base": tmp_path, "runner": None, "hands": ("mano_capsule", "softhand")})
+def test_an_object_whose_scene_cannot_be_built_gives_failed_trials_of_their_own_kind(tmp_path):
     obj = {"object_id": "gone", "mesh_path": "missing.obj", "scale_to_m": 1.0, "center_offset": [0.0, 0.0, 0.0]}
-    rows = step._object_task((obj, {"object_id": "gone", "part_paths": []}, [_grasp()]))
+    job = step.TrialJob(runner=None, hands=("mano_capsule", "softhand"), base=tmp_path)
+    rows = step._object_task(job, (obj, {"object_id": "gone", "part_paths": []}, [_grasp()]))
     assert [(r["hand"], r["failure"], r["hold_success"], r["contact_success"]) for r in rows] == [
         ("mano_capsule", "sim_error", False, False), ("softhand", "sim_error", False, False)]
 
