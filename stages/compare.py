@@ -9,7 +9,7 @@ import json
 import logging
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import failure, run, stage_params
+from pipeline.core.cli import open_stage, run
 from pipeline.model.splits import training_object_count
 from pipeline.steps.compare import learning_curves, table1, table_rows
 
@@ -17,17 +17,16 @@ log = logging.getLogger("grasplat.compare")
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("compare", __doc__, argv, shared=("variants", "simulate", "train"))
-    section, variants = params["compare"], params["variants"]
+    stage = open_stage("compare", __doc__, argv, shared=("variants", "simulate", "train"))
+    params, section = stage.params, stage.section
+    variants = params["variants"]
     if section.reference not in variants or variants[section.reference].train_objects:
         raise SystemExit(f"compare failed: compare.reference {section.reference!r} is not one of the variants "
                          f"trained on every training object ({', '.join(variants)})")
-    try:
+    with stage.failing(FileNotFoundError):
         predictions = {v: tables.read_table(section.predictions_dir / f"{v}.parquet").to_pylist() for v in variants}
         trials = tables.read_table(section.trials_file).to_pylist()
         grasps = tables.read_table(params["train"].tables_dir / "grasps.parquet")
-    except FileNotFoundError as exc:
-        raise failure("compare", exc) from None
     counts = {v: training_object_count(grasps, params["train"].zeroshot_family, c.train_objects)
               for v, c in variants.items()}
     every = {v: rows for v, rows in predictions.items() if not variants[v].train_objects}

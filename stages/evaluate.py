@@ -7,21 +7,19 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import failure, run, stage_params
-from pipeline.hand import HandAssetError, load_hand
+from pipeline.core.cli import open_stage, run
+from pipeline.hand import load_hand
 from pipeline.steps.evaluate import evaluate_variant
 
 log = logging.getLogger("grasplat.evaluate")
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("evaluate", __doc__, argv, shared=("hand", "train"))
-    section, hand_params = params["evaluate"], params["hand"]
-    try:
+    stage = open_stage("evaluate", __doc__, argv, shared=("hand", "train"))
+    section, hand_params = stage.section, stage.params["hand"]
+    with stage.failing(FileNotFoundError, ValueError):
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
-        table, metrics = evaluate_variant(asset, params["train"], section.variant, Path.cwd())
-    except (FileNotFoundError, ValueError, HandAssetError) as exc:
-        raise failure("evaluate", exc) from None
+        table, metrics = evaluate_variant(asset, stage.params["train"], section.variant, Path.cwd())
     tables.write_table(table, section.predictions_dir / f"{section.variant}.parquet")
     atomic.write_text(section.metrics_dir / f"{section.variant}.json",
                       json.dumps(metrics, indent=2, sort_keys=True) + "\n")

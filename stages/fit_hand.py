@@ -6,8 +6,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import failure, run, stage_params
-from pipeline.core.settings import pick
+from pipeline.core.cli import open_stage, run
 from pipeline.hand import HandAssetError, load_hand
 from pipeline.handsplat.fit import HandFitSettings
 from pipeline.handsplat.model import to_splats
@@ -19,21 +18,17 @@ OUTPUTS = {"hand.ply", "hand_fit.parquet", "side_by_side.png", "grasp_check.parq
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("fit_hand", __doc__, argv, shared=("hand",))
-    section, hand_params = params["fit_hand"], params["hand"]
-    try:
+    stage = open_stage("fit_hand", __doc__, argv, shared=("hand",))
+    section, hand_params = stage.section, stage.params["hand"]
+    with stage.failing(FileNotFoundError, HandAssetError):
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         views = tables.read_table(section.renders_dir / "views.parquet")
         poses = tables.read_table(section.renders_dir / "hand_poses.parquet")
         grasps = tables.read_table(section.tables_dir / "grasps.parquet")
         splats = tables.read_table(section.splats_dir / "splats.parquet")
-    except (FileNotFoundError, HandAssetError) as exc:
-        raise failure("fit_hand", exc) from None
-    try:
+    with stage.failing(ValueError):
         atomic.check_own_folder(section.out_dir, OUTPUTS)
-        model, scores, pairs = fit_hand_views(asset, views, poses, pick(HandFitSettings, section), Path.cwd())
-    except ValueError as exc:
-        raise failure("fit_hand", exc) from None
+        model, scores, pairs = fit_hand_views(asset, views, poses, stage.settings(HandFitSettings), Path.cwd())
     check, check_pairs = grasp_check(asset, model, grasps, views, splats, Path.cwd(), section.backend)
     with atomic.output_set(section.out_dir, OUTPUTS) as out:
         write_ply(to_splats(model, asset), out / "hand.ply")

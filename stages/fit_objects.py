@@ -6,8 +6,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import failure, run, stage_params
-from pipeline.core.settings import pick
+from pipeline.core.cli import open_stage, run
 from pipeline.core.shards import selection
 from pipeline.splat.objects import ObjectFitSettings
 from pipeline.steps.fit_objects import fit_objects, in_sets
@@ -17,9 +16,9 @@ OUTPUTS = {"objects", "side_by_side", "splats.parquet", "rejects.parquet"}  # on
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("fit_objects", __doc__, argv, shared=("shards", "train"))
-    section = params["fit_objects"]
-    try:
+    stage = open_stage("fit_objects", __doc__, argv, shared=("shards", "train"))
+    params, section = stage.params, stage.section
+    with stage.failing(FileNotFoundError, ValueError):
         atomic.check_own_folder(section.out_dir, OUTPUTS)
         objects = tables.read_table(section.tables_dir / "objects.parquet")
         views = tables.read_table(section.renders_dir / "views.parquet")
@@ -30,12 +29,8 @@ def main(argv: list[str] | None = None) -> None:
         if not picked & set(section.only or picked):
             raise ValueError(f"fit_objects.splits {section.splits} and fit_objects.only {section.only} select no "
                              "object of the objects table that has a grasp")
-    except FileNotFoundError as exc:
-        raise failure("fit_objects", exc) from None
-    except ValueError as exc:
-        raise failure("fit_objects", exc) from None
     with atomic.output_set(section.out_dir, OUTPUTS) as staging:
-        splats, rejects = fit_objects(objects, views, pick(ObjectFitSettings, section), staging, Path.cwd(),
+        splats, rejects = fit_objects(objects, views, stage.settings(ObjectFitSettings), staging, Path.cwd(),
                                       only=only, workers=section.workers, splits=tuple(section.splits),
                                       final_dir=section.out_dir, zeroshot_family=params["train"].zeroshot_family,
                                       grasped=grasped)

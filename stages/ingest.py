@@ -7,9 +7,8 @@ from collections import Counter
 from pathlib import Path
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import failure, run, stage_params
-from pipeline.core.settings import pick
-from pipeline.hand import HandAssetError, load_hand
+from pipeline.core.cli import open_stage, run
+from pipeline.hand import load_hand
 from pipeline.ingest.inputs import InputLimits
 from pipeline.steps.ingest import ingest
 
@@ -18,17 +17,15 @@ OUTPUTS = {"objects.parquet", "sequences.parquet", "grasps.parquet", "rejects.pa
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("ingest", __doc__, argv, shared=("hand",))
-    section, hand_params = params["ingest"], params["hand"]
-    try:
+    stage = open_stage("ingest", __doc__, argv, shared=("hand",))
+    section, hand_params = stage.section, stage.params["hand"]
+    with stage.failing(FileNotFoundError, ValueError):
         atomic.check_own_folder(section.out_dir, OUTPUTS)
         hand = load_hand(hand_params.model, cache=hand_params.cache_npz)
         result = ingest(Path(section.graspxl_root) if section.graspxl_root else None, section.graspxl_convention,
                         Path(section.ycb_root) if section.ycb_root else None, section.ycb_units, hand,
                         section.lift_threshold_m, section.test_fraction, Path.cwd(), section.val_fraction,
-                        pick(InputLimits, section))
-    except (FileNotFoundError, ValueError, HandAssetError) as exc:
-        raise failure("ingest", exc) from None
+                        stage.settings(InputLimits))
     with atomic.output_set(section.out_dir, OUTPUTS) as out:
         for name in OUTPUTS:
             tables.write_table(getattr(result, name.removesuffix(".parquet")), out / name)

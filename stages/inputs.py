@@ -6,14 +6,14 @@ import json
 import logging
 
 from pipeline.core import atomic
-from pipeline.core.cli import run, stage_params
+from pipeline.core.cli import open_stage, run
 from pipeline.steps.inputs import input_manifest, summary
 
 log = logging.getLogger("grasplat.inputs")
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("inputs", __doc__, argv, shared=("hand", "ingest", "synthesize"))
+    params = open_stage("inputs", __doc__, argv, shared=("hand", "ingest", "synthesize")).params
     ingest, synth = params["ingest"], params["synthesize"]
     named = {"ingest.graspxl_root": ingest.graspxl_root, "ingest.ycb_root": ingest.ycb_root,
              "hand.model": params["hand"].model, "synthesize.mesh_root": synth.mesh_root}

@@ -9,8 +9,7 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic
-from pipeline.core.cli import failure, run, stage_params
-from pipeline.core.settings import pick
+from pipeline.core.cli import failure, open_stage, run
 from pipeline.hand import load_hand
 from pipeline.report.inputs import load_run
 from pipeline.sim.scene import Physics
@@ -23,8 +22,8 @@ SECTIONS = ("hand", "synthesize", "ingest", "render", "fit_objects", "fit_hand",
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("report", __doc__, argv, shared=SECTIONS)
-    section, sim = params["report"], params["simulate"]
+    stage = open_stage("report", __doc__, argv, shared=SECTIONS)
+    params, section, sim = stage.params, stage.section, stage.params["simulate"]
     dirs = {"tables": params["ingest"].out_dir, "synth": params["synthesize"].report_dir,
             "renders": params["render"].out_dir, "splats": params["fit_objects"].out_dir,
             "hand": params["fit_hand"].out_dir, "collision": params["collision"].out_dir,
@@ -38,8 +37,8 @@ def main(argv: list[str] | None = None) -> None:
     hand = load_hand(params["hand"].model, cache=params["hand"].cache_npz)
     study = Path(section.study_table1) if section.study_table1 else None
     html = report_html(run, hand, dirs["hand"], [d / "side_by_side" for d in sheet_dirs], Path.cwd(),
-                       sim.baselines_from, section.snapshots, pick(Physics, sim), pick(Protocol, sim),
-                       section.backend, section.gallery_objects,
+                       sim.baselines_from, section.snapshots, stage.settings(Physics, "simulate"),
+                       stage.settings(Protocol, "simulate"), section.backend, section.gallery_objects,
                        json.loads(study.read_text()) if study and study.is_file() else None,
                        turntable=TURNTABLE_FRAMES)
     atomic.write_text(section.out_file, html)

@@ -11,8 +11,7 @@ from pathlib import Path
 import pyarrow as pa
 
 from pipeline.core import atomic, tables
-from pipeline.core.cli import failure, run, stage_params
-from pipeline.core.settings import pick
+from pipeline.core.cli import open_stage, run
 from pipeline.hand import HandAssetError, load_hand
 from pipeline.sim.runner import from_predictions, ground_truth
 from pipeline.sim.scene import Physics
@@ -36,28 +35,24 @@ def write_trials(out_dir: Path, trials: pa.Table, scenes: list[tuple[str, str, d
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("simulate", __doc__, argv, shared=("hand", "variants"))
-    section, hand_params, base = params["simulate"], params["hand"], Path.cwd()
+    stage = open_stage("simulate", __doc__, argv, shared=("hand", "variants"))
+    params, section, hand_params, base = stage.params, stage.section, stage.params["hand"], Path.cwd()
     tried = section.variants or list(params["variants"])
     unknown = [v for v in tried + [section.baselines_from] if v not in params["variants"]]
     if unknown or section.baselines_from not in tried:
         raise SystemExit(f"simulate failed: simulate.variants {tried} and baselines_from "
                          f"{section.baselines_from!r} must name variants of params.yaml, baselines_from among "
                          f"them (variants: {', '.join(params['variants'])})")
-    try:
+    with stage.failing(ValueError):
         menagerie = robot_root(section.hands, section.menagerie_root)
         atomic.check_own_folder(section.out_dir, OUTPUTS)
-    except ValueError as exc:
-        raise failure("simulate", exc) from None
-    try:
+    with stage.failing(FileNotFoundError, HandAssetError):
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         objects = tables.read_table(section.tables_dir / "objects.parquet")
         grasps = tables.read_table(section.tables_dir / "grasps.parquet")
         views = tables.read_table(section.renders_dir / "views.parquet")
         collision = tables.read_table(section.collision_dir / "collision.parquet")
         predictions = {v: tables.read_table(section.predictions_dir / f"{v}.parquet") for v in tried}
-    except (FileNotFoundError, HandAssetError) as exc:
-        raise failure("simulate", exc) from None
     evaluated = {r["grasp_id"]: r["split"] for t in predictions.values() for r in t.select(["grasp_id", "split"])
                  .to_pylist()}
     tests = ground_truth(grasps, evaluated)
@@ -65,11 +60,9 @@ def main(argv: list[str] | None = None) -> None:
         tests += from_predictions(table, grasps, views, ("model",))
         if variant == section.baselines_from:  # the baselines once, from the variant's first seed
             tests += from_predictions(table, grasps, views, ("mean", "retrieval"), first_seed_only=True)
-    physics, protocol = pick(Physics, section), pick(Protocol, section)
-    try:
+    physics, protocol = stage.settings(Physics), stage.settings(Protocol)
+    with stage.failing(ValueError):
         scenes = saved_scenes(section.save_mjcf, tests, objects, collision, asset, physics, protocol, base)
-    except ValueError as exc:
-        raise failure("simulate", exc) from None
     trials = simulate(objects, collision, tests, asset, physics, protocol, base, tuple(section.hands),
                       workers=section.workers, menagerie_root=menagerie)
     write_trials(section.out_dir, trials, scenes)

@@ -6,12 +6,11 @@ import logging
 from pathlib import Path
 
 from pipeline.core import tables
-from pipeline.core.cli import failure, run, stage_params
+from pipeline.core.cli import open_stage, run
 from pipeline.core.rejects import Rejects
-from pipeline.core.settings import pick
 from pipeline.grasp.optimize import GraspModel, GraspSettings
 from pipeline.grasp.synthesize import SynthSettings
-from pipeline.hand import HandAssetError, load_hand
+from pipeline.hand import load_hand
 from pipeline.objects.catalog import clear_generated, write_catalog, write_marker
 from pipeline.objects.importer import import_meshes
 from pipeline.sim.collision import CACHE_FOLDER
@@ -22,10 +21,10 @@ log = logging.getLogger("grasplat.synthesize")
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("synthesize", __doc__, argv, shared=("hand",))
-    synth, hand_params = params["synthesize"], params["hand"]
+    stage = open_stage("synthesize", __doc__, argv, shared=("hand",))
+    synth, hand_params = stage.section, stage.params["hand"]
     rejects = Rejects("synthesize")
-    try:
+    with stage.failing(FileExistsError, FileNotFoundError, ValueError):
         hand = load_hand(hand_params.model, cache=hand_params.cache_npz)
         if synth.mesh_root:
             clear_generated(synth.out_dir)
@@ -33,9 +32,7 @@ def main(argv: list[str] | None = None) -> None:
         else:
             write_catalog(synth.out_dir, synth.num_objects, synth.seed, synth.texture_size,
                           families=tuple(synth.families))
-    except (FileExistsError, FileNotFoundError, ValueError, HandAssetError) as exc:
-        raise failure("synthesize", exc) from None
-    settings = pick(SynthSettings, synth, grasp=pick(GraspSettings, synth))
+    settings = stage.settings(SynthSettings, grasp=stage.settings(GraspSettings))
     check = synth.simulated_check
     validator = TrialCheck(hand, rule=check, cache=synth.report_dir / CACHE_FOLDER) if check != "none" else None
     tries = synthesize_dataset(synth.out_dir, GraspModel(hand), settings, Path.cwd(), rejects,

@@ -8,8 +8,8 @@ import logging
 from pathlib import Path
 
 from pipeline.core import atomic
-from pipeline.core.cli import failure, run, stage_params
-from pipeline.hand import HandAssetError, load_hand
+from pipeline.core.cli import open_stage, run
+from pipeline.hand import load_hand
 from pipeline.model.train import save_torch
 from pipeline.steps.train import Trained, train_variant
 
@@ -17,8 +17,8 @@ log = logging.getLogger("grasplat.train")
 
 
 def main(argv: list[str] | None = None) -> None:
-    params = stage_params("train", __doc__, argv, shared=("hand", "variants"))
-    section, hand_params, variants = params["train"], params["hand"], params["variants"]
+    stage = open_stage("train", __doc__, argv, shared=("hand", "variants"))
+    section, hand_params, variants = stage.section, stage.params["hand"], stage.params["variants"]
     if section.variant not in variants:
         raise SystemExit(f"train failed: train.variant {section.variant!r} is not one of params.yaml's variants "
                          f"({', '.join(variants)})")
@@ -31,11 +31,9 @@ def main(argv: list[str] | None = None) -> None:
                  seed, info["train_grasps"], info["train_images"], info["backbone"]["kind"], info["kept_epoch"],
                  info["kept_by"], f": {info['kept']['val/mje_cm']:.2f} cm" if "val/mje_cm" in info["kept"] else "")
 
-    try:
+    with stage.failing(FileNotFoundError, ValueError):
         asset = load_hand(hand_params.model, cache=hand_params.cache_npz)
         train_variant(asset, section, section.variant, variants[section.variant], Path.cwd(), write)
-    except (FileNotFoundError, ValueError, HandAssetError) as exc:
-        raise failure("train", exc) from None
 
 if __name__ == "__main__":
     run(main, "train")

@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, TypeVar
 
 from pipeline.core import executor
 from pipeline.core.config import MAPPINGS, SECTIONS
@@ -14,7 +17,9 @@ from pipeline.core.params import ParamsError, load_sections, load_settings
 from pipeline.core.params_help import section_help
 from pipeline.core.producers import producer_of
 from pipeline.core.progress import clock, configure_logging
-from pipeline.core.settings import typed
+from pipeline.core.settings import pick, typed
+
+T = TypeVar("T")
 
 
 def keys_help(name: str, shared: tuple[str, ...], path: Path) -> str:
@@ -46,6 +51,36 @@ def stage_params(name: str, doc: str, argv: list[str] | None, shared: tuple[str,
     except ValueError as exc:
         parser.exit(2, f"error: {exc}\n")
     return params
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One run of a stage: its typed params by section (its own and the shared ones) and its one-line failure."""
+
+    name: str
+    params: dict
+
+    @property
+    def section(self) -> Any:
+        """The stage's own params section."""
+        return self.params[self.name]
+
+    def settings(self, cls: type[T], section: str | None = None, **extra: Any) -> T:
+        """cls filled by name from the stage's own params section (or the named one), then from extra."""
+        return pick(cls, self.params[section or self.name], **extra)
+
+    @contextmanager
+    def failing(self, *errors: type[BaseException]) -> Iterator[None]:
+        """Inside, any of errors ends the stage with its one-line failure (see failure)."""
+        try:
+            yield
+        except errors as exc:
+            raise failure(self.name, exc) from None
+
+
+def open_stage(name: str, doc: str, argv: list[str] | None, shared: tuple[str, ...] = ()) -> Stage:
+    """The stage's run from its command line (stage_params: overrides, --help, status 2 on a bad value)."""
+    return Stage(name, stage_params(name, doc, argv, shared))
 
 
 def _compute(overrides: list[str]) -> executor.Compute:
