@@ -17,7 +17,7 @@ import numpy as np
 
 from benchmarks.bench_trials import object_groups, trial_cases
 from pipeline.hand import load_hand
-from pipeline.sim.robots import ROBOTS
+from pipeline.sim.hands import ROBOTS
 from pipeline.sim.runner import TrialRunner
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol

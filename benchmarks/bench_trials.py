@@ -15,7 +15,8 @@ from pathlib import Path
 
 from pipeline.core import meshes, tables
 from pipeline.hand import load_hand
-from pipeline.sim.runner import BUILT_IN_HANDS, MeshDepth, TrialRunner, ground_truth, load_parts
+from pipeline.sim.hands import BUILT_IN
+from pipeline.sim.runner import MeshDepth, TrialRunner, ground_truth, load_parts
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 
@@ -57,7 +58,7 @@ def main() -> None:
     args = parser.parse_args()
     hand, cases = load_hand(None), trial_cases(args.tables, args.collision)
     for kind, group in object_groups(cases, args.collision):
-        for name in BUILT_IN_HANDS:
+        for name in BUILT_IN:
             fast, _ = _run(TrialRunner(hand, Physics(), Protocol()), group, name)
             slow, _ = _run(TrialRunner(hand, Physics(), Protocol(early_exit=False)), group, name)
             print(f"{kind:10s} {name:12s} {len(group):3d} trials: {fast:6.1f}/s with early exit, "
@@ -65,7 +66,7 @@ def main() -> None:
     everything = cases["primitive"] + cases["decomposed"]
     for friction in args.frictions:
         runner = TrialRunner(hand, dataclasses.replace(Physics(), friction=friction), Protocol())
-        for name in BUILT_IN_HANDS:
+        for name in BUILT_IN:
             results = _run(runner, everything, name)[1]
             contact = sum(r.contact_success for r in results) / len(results)
             hold = sum(r.hold_success for r in results) / len(results)

@@ -13,6 +13,7 @@ import pyarrow as pa
 from pipeline.core import atomic, tables
 from pipeline.core.cli import open_stage, run
 from pipeline.hand import HandAssetError, load_hand
+from pipeline.sim.hands import HANDS
 from pipeline.sim.runner import from_predictions, ground_truth
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
@@ -35,7 +36,7 @@ def write_trials(out_dir: Path, trials: pa.Table, scenes: list[tuple[str, str, d
 
 
 def main(argv: list[str] | None = None) -> None:
-    stage = open_stage("simulate", __doc__, argv, shared=("hand", "variants"))
+    stage = open_stage("simulate", __doc__, argv, shared=("hand", "variants"), choices={"simulate.hands": HANDS})
     params, section, hand_params, base = stage.params, stage.section, stage.params["hand"], Path.cwd()
     tried = section.variants or list(params["variants"])
     unknown = [v for v in tried + [section.baselines_from] if v not in params["variants"]]

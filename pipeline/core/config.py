@@ -203,7 +203,7 @@ class Simulate:
     metrics_file: Path
     baselines_from: str
     variants: list[str]
-    hands: Annotated[list[Literal["mano_capsule", "softhand", "shadow", "allegro"]], NonEmpty()]
+    hands: Annotated[list[str], NonEmpty()]  # names of pipeline.sim.hands.HANDS (the simulate stage checks them)
     menagerie_root: str
     save_mjcf: list[str]
     timestep: Positive

@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import re
 import typing
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import yaml
@@ -67,8 +68,9 @@ def _comment(rest: str) -> str:
     return match[1].strip() if match else ""
 
 
-def section_help(name: str, kind: type, path: Path) -> str:
-    """The help text of section name (typed by the dataclass kind): one entry per key."""
+def section_help(name: str, kind: type, path: Path, choices: Mapping[str, Sequence[str]] | None = None) -> str:
+    """The help text of section name (typed by the dataclass kind; choices: the names some dotted keys must be
+    among): one entry per key."""
     values = (yaml.safe_load(Path(path).read_text()) or {}).get(name, {})
     notes = comments(path).get(name, {})
     hints = typing.get_type_hints(kind, include_extras=True)
@@ -78,7 +80,9 @@ def section_help(name: str, kind: type, path: Path) -> str:
             continue
         value = yaml.safe_dump(values.get(f.name), default_flow_style=True, width=10**6).strip()
         value = value.removesuffix("...").strip()
-        lines.append(f"  {name}.{f.name} = {value}  ({describe_type(hints[f.name])})")
+        names = (choices or {}).get(f"{name}.{f.name}")
+        among = f"; each one of {' | '.join(names)}" if names else ""
+        lines.append(f"  {name}.{f.name} = {value}  ({describe_type(hints[f.name])}{among})")
         if notes.get(f.name):
             lines.append(f"      {notes[f.name]}")
     return "\n".join(lines)

@@ -7,7 +7,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import typing
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
@@ -156,6 +156,21 @@ def typed(cls: type[T], values: Any, section: str) -> T:
     if missing:
         raise SettingsError(f"missing parameter {section}.{missing[0]} (known: {', '.join(sorted(fields))})")
     return cls(**{name: coerce(value, hints[name], f"{section}.{name}") for name, value in values.items()})
+
+
+def check_choices(params: Mapping[str, Any], choices: Mapping[str, Sequence[str]]) -> None:
+    """Raise SettingsError naming the key when the value at a dotted key of choices (each item, for a list) is not
+    one of its names: choices that only the code knows, such as a registry's; sections params lacks are passed."""
+    for dotted, names in choices.items():
+        section, key = dotted.split(".", 1)
+        if section not in params:
+            continue
+        value = getattr(params[section], key)
+        many = isinstance(value, (list, tuple))
+        for i, item in enumerate(value if many else [value]):
+            if item not in names:
+                where = f"{dotted}[{i}]" if many else dotted
+                raise SettingsError(f"{where} must be one of {', '.join(names)}, not {item!r}")
 
 
 def pick(cls: type[T], source: Any, **extra: Any) -> T:

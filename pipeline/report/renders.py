@@ -77,8 +77,8 @@ def trial_snapshots(runner: TrialRunner, cases: list[tuple[GraspToTest, list, st
     """(image, caption) of each (grasp, collision parts, hand, caption) once the trial has closed the hand."""
     out = []
     for g, parts, hand, caption in cases:
-        model, control = runner.model_and_control(g, parts, hand)
-        data = mujoco.MjData(model)
-        close_hand(model, data, control, runner.protocol)
-        out.append((snapshot(model, data), caption))
+        placed = runner.place(g, parts, hand)
+        data = mujoco.MjData(placed.model)
+        close_hand(placed.model, data, placed.control, runner.protocol)
+        out.append((snapshot(placed.model, data), caption))
     return out

@@ -9,6 +9,8 @@ import numpy as np
 
 from pipeline.report import charts
 from pipeline.report.page import image, number, table, text
+from pipeline.sim.hands import HANDS as TRIAL_HANDS
+from pipeline.sim.hands import MANO_CAPSULE, SOFTHAND
 
 # Table I of the paper (its GraspXL-derived dataset and YCB, IsaacGym with the QB SoftHand, contact rule).
 PAPER_TABLE_I = [  # method, grasp accuracy %, MJE cm, RRE deg, translation cm, YCB grasp accuracy %, time s
@@ -19,14 +21,14 @@ PAPER_TABLE_I = [  # method, grasp accuracy %, MJE cm, RRE deg, translation cm, 
     ("GraspLAT, stride 14", 58.5, 1.59, 15.19, 5.26, 47.4, 0.12),
     ("GraspLAT, w/o L_pose and L_transl", 60.1, 1.66, 15.18, 5.60, 62.9, 0.38),
 ]
-HANDS = ("softhand", "mano_capsule")
-ROBOT_HANDS = {"shadow": "Shadow Hand", "allegro": "Allegro Hand"}  # shown when the run tried them
+HANDS = (SOFTHAND.name, MANO_CAPSULE.name)  # Table I's own columns: the paper's hand's stand-in first
+OTHER_HANDS = tuple(name for name in TRIAL_HANDS if name not in HANDS)  # columns of their own when tried
 
 
-def robot_hands(simulate: dict) -> list[str]:
-    """The Menagerie hands that the simulate metrics (keys variant/method/hand/split) have trials of."""
+def other_hands(simulate: dict) -> list[str]:
+    """The hands beyond HANDS that the simulate metrics (keys variant/method/hand/split) have trials of."""
     tried = {key.split("/")[2] for key in simulate}
-    return [hand for hand in ROBOT_HANDS if hand in tried]
+    return [hand for hand in OTHER_HANDS if hand in tried]
 
 
 def dataset_section(objects: list[dict], grasps: list[dict], views: list[dict],
@@ -139,7 +141,7 @@ def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) 
     """Table I of this run: per variant and baseline (and ground truth), grasp accuracy under both rules and both
     hands on the test split with Wilson intervals (pooled over seeds), MJE, RRE and translation error (mean and
     sd over seeds), zero-shot accuracy and inference (ms), then both rules with each robot hand tried."""
-    robots = robot_hands(simulate)
+    robots = other_hands(simulate)
     entries = [(f"{v} (model)", v, "model") for v in metrics]
     entries += [(f"{m} grasp (baseline)", baselines_from, m) for m in ("mean", "retrieval")
                 if baselines_from in metrics]
@@ -151,12 +153,12 @@ def results_rows(metrics: dict[str, dict], simulate: dict, baselines_from: str) 
                  for rule in ("contact", "hold")]
         times = [v for k, v in m.get("inference_s_per_image_median", {}).items() if k.startswith("test/")]
         rows.append([label, *rates[:4], *(_spread(result, e) for e in ("mje_cm", "rre_deg", "transl_cm")),
-                     _rate(simulate, f"{variant}/{method}/softhand/zeroshot", "contact"),
+                     _rate(simulate, f"{variant}/{method}/{SOFTHAND.name}/zeroshot", "contact"),
                      1000.0 * float(np.median(times)) if times and method == "model" else None, *rates[4:]])
     gt = [_rate(simulate, f"ground_truth/ground_truth/{hand}/test", rule) for hand in (*HANDS, *robots)
           for rule in ("contact", "hold")]
     rows.append(["ground truth (ceiling)", *gt[:4], 0.0, 0.0, 0.0,
-                 _rate(simulate, "ground_truth/ground_truth/softhand/zeroshot", "contact"), None, *gt[4:]])
+                 _rate(simulate, f"ground_truth/ground_truth/{SOFTHAND.name}/zeroshot", "contact"), None, *gt[4:]])
     return rows
 
 
@@ -231,13 +233,14 @@ def family_section(metrics: dict[str, dict], variant: str) -> str:
 
 
 TABLE_I_HEADER = ["method", "grasp accuracy: contact rule % *", "MJE (cm) *", "RRE (deg) *", "translation (cm) *",
-                  "zero-shot grasp accuracy % *", "time (ms/image) *", "SoftHand-like: hold rule %",
-                  "MANO-capsule: contact rule %", "MANO-capsule: hold rule %"]
+                  "zero-shot grasp accuracy % *", "time (ms/image) *", f"{SOFTHAND.label}: hold rule %",
+                  f"{MANO_CAPSULE.label}: contact rule %", f"{MANO_CAPSULE.label}: hold rule %"]
 
 
 def table_one_header(robots: list[str]) -> list[str]:
-    """TABLE_I_HEADER, then both rules' columns of each robot hand tried."""
-    return TABLE_I_HEADER + [f"{ROBOT_HANDS[hand]}: {rule} rule %" for hand in robots for rule in ("contact", "hold")]
+    """TABLE_I_HEADER, then both rules' columns of each other hand tried."""
+    return TABLE_I_HEADER + [f"{TRIAL_HANDS[hand].label}: {rule} rule %" for hand in robots
+                             for rule in ("contact", "hold")]
 
 
 def table_one_rows(ours: list[list[object]]) -> list[list[object]]:
@@ -256,7 +259,7 @@ def results_section(metrics: dict[str, dict], simulate: dict, baselines_from: st
     shown = {v: m for v, m in metrics.items() if not table1 or v in table1.get("variants", metrics)}
     rows = table_one_rows(results_rows(shown, simulate, baselines_from))
     return ("<h3>Table I: the paper's published rows and this run's (test split)</h3>"
-            + table(table_one_header(robot_hands(simulate)), rows, digits=2)
+            + table(table_one_header(other_hands(simulate)), rows, digits=2)
             + "<p class=\"note\">Starred columns are measured the same way in kind, not on the same data: the paper "
               "used 5,849 GraspXL objects, 512-pixel images, DINOv2, IsaacGym and the QB SoftHand; this run uses "
               "the embedded default (or the study), MuJoCo and a SoftHand-like hand, so no paper number can be "
@@ -273,7 +276,7 @@ def simulation_section(trials: list[dict], snapshots: list[tuple[np.ndarray, str
     counts = Counter((f"{t['variant']}/{t['method']}", t["hand"], t["failure"] or "success")
                      for t in trials if t["split"] == "test")
     out = []
-    for hand in (*HANDS, *ROBOT_HANDS):
+    for hand in (*HANDS, *OTHER_HANDS):
         rows = [{"method": m, "trials": n, "outcome": o} for (m, h, o), n in sorted(counts.items()) if h == hand]
         if rows:
             out.append(f"<figure>{charts.stacked_bars(rows, 'method', 'trials', 'outcome', hand)}</figure>")
@@ -309,7 +312,7 @@ def study_section(study: dict) -> str:
                      *(_study_rate(sim, f"{reference}/{method}/{hand}", rule) for hand in HANDS
                        for rule in ("contact", "hold"))])
     head = ["method", "MJE (cm)", "RRE (deg)", "translation (cm)"] + [
-        f"{name}: {rule} rule %" for name in ("SoftHand-like", "MANO-capsule") for rule in ("contact", "hold")]
+        f"{TRIAL_HANDS[hand].label}: {rule} rule %" for hand in HANDS for rule in ("contact", "hold")]
     return (f"<p class=\"note\">The study's results as committed (<code>study/published/table1.json</code>): "
             f"a larger configuration of the same pipeline (README, \"The study\"), not this run.</p>"
             f"{table(head, rows)}" + comparisons_section(study) + "<h3>The study's learning curve</h3>"

@@ -1,13 +1,10 @@
-"""MuJoCo Menagerie's Shadow Dexterous Hand and Allegro Hand as trial hands: which bodies are fingertips, palm
-and fingers, how MANO's palm frame sits on each, their kinematic model (a free-mounted hand with fingertip and
-palm sites) and their trial scene with an object.
+"""MuJoCo Menagerie's hands as trial hands: where MANO's landmarks sit on one (RobotHand; the entries are in
+pipeline.sim.hands), its kinematic model (a free-mounted hand with fingertip and palm sites) and its trial scene
+with an object.
 
 The models are read from the user's copy of mujoco_menagerie (simulate.menagerie_root); nothing is vendored.
 MANO's palm frame (pipeline.sim.softhand.softhand_pose): origin at the wrist, y out of the palm, z towards the
-middle finger's knuckle, x = y x z. In Shadow's rh_palm body that is (-x, -y, z) at the body's origin (the
-wrist joint's axis, 3.4 cm above the forearm's end); in the Allegro's palm body, whose origin is at the base of
-the middle finger, it is (-y, x, z) 9.5 cm below that origin. The Allegro has four fingers: its thumb, first,
-middle and ring fingers take MANO's thumb, index, middle and ring; MANO's little finger has no counterpart.
+middle finger's knuckle, x = y x z.
 """
 
 from __future__ import annotations
@@ -44,25 +41,6 @@ class RobotHand:
     link_weight: float = 0.0  # retargeting weight of the link targets (0: fingertips and palm only)
 
 
-SHADOW = RobotHand(
-    "shadow", "shadow_hand/right_hand.xml", "rh_forearm", "rh_palm",
-    ((-1, 0, 0), (0, -1, 0), (0, 0, 1)), (0.0, 0.0, 0.0),
-    {"thumb": ("rh_thdistal", (0, 0, 0.03)), "index": ("rh_ffdistal", (0, 0, 0.026)),
-     "middle": ("rh_mfdistal", (0, 0, 0.026)), "ring": ("rh_rfdistal", (0, 0, 0.026)),
-     "pinky": ("rh_lfdistal", (0, 0, 0.026))},
-    {"rh_ffmiddle": 2, "rh_ffdistal": 3, "rh_mfmiddle": 5, "rh_mfdistal": 6, "rh_lfmiddle": 8, "rh_lfdistal": 9,
-     "rh_rfmiddle": 11, "rh_rfdistal": 12, "rh_thdistal": 15},
-    {"rh_th": "thumb", "rh_ff": "index", "rh_mf": "middle", "rh_rf": "ring", "rh_lf": "pinky"},
-    locked=("rh_WRJ1", "rh_WRJ2"), hidden=("rh_forearm",), actuator_gain=10.0, link_weight=0.3)
-ALLEGRO = RobotHand(
-    "allegro", "wonik_allegro/right_hand.xml", "palm", "palm",
-    ((0, -1, 0), (1, 0, 0), (0, 0, 1)), (0.0, 0.0, -0.095),
-    {"thumb": ("th_tip", (0, 0, 0.045)), "index": ("ff_tip", (0, 0, 0.03)), "middle": ("mf_tip", (0, 0, 0.03)),
-     "ring": ("rf_tip", (0, 0, 0.03))},
-    {"ff_medial": 2, "ff_distal": 3, "mf_medial": 5, "mf_distal": 6, "rf_medial": 11, "rf_distal": 12,
-     "th_distal": 15},
-    {"th_": "thumb", "ff_": "index", "mf_": "middle", "rf_": "ring"}, actuator_gain=2.0)
-ROBOTS = {hand.name: hand for hand in (SHADOW, ALLEGRO)}
 
 
 class RobotModelError(ValueError):

@@ -1,5 +1,5 @@
 """The grasps to try in simulation (the dataset's, and predictions moved into the object's frame) and the runner
-that poses a hand model at a grasp, builds its MuJoCo scene with the object and runs the trial."""
+that poses a hand model at a grasp, places a trial hand there beside the object and runs the trial."""
 
 from __future__ import annotations
 
@@ -18,24 +18,14 @@ from pipeline.grasp.surface import ObjectSurface
 from pipeline.hand import HandLayer
 from pipeline.hand.asset import HandAsset
 from pipeline.hand.frames import to_object
-from pipeline.sim.capsule_hand import capsule_hand, palm_side
+from pipeline.sim.capsule_hand import palm_side
 from pipeline.sim.collision import read_parts
+from pipeline.sim.hands import BUILT_IN, HANDS, MANO_CAPSULE, PlacedHand
 from pipeline.sim.robot_rig import RobotRig
-from pipeline.sim.robots import ROBOTS
-from pipeline.sim.scene import Physics, add_capsule_hand, add_object, capsule_control, new_spec
-from pipeline.sim.softhand import SoftHandSettings, add_softhand, softhand_control, softhand_pose
-from pipeline.sim.trial import (
-    HandControl,
-    Protocol,
-    TrialResult,
-    deepest_contact,
-    geom_owners,
-    run_trial,
-    withdrawn,
-)
-
-BUILT_IN_HANDS = ("mano_capsule", "softhand")  # hands that need no model files
-HANDS = (*BUILT_IN_HANDS, *ROBOTS)  # and Menagerie's, read from a menagerie root
+from pipeline.sim.robots import RobotHand
+from pipeline.sim.scene import Physics
+from pipeline.sim.softhand import SoftHandSettings
+from pipeline.sim.trial import Protocol, TrialResult, run_trial
 
 
 @dataclass(frozen=True)
@@ -99,7 +89,8 @@ class MeshDepth:
 
 
 class TrialRunner:
-    """Poses hands with one hand layer and runs the trials of grasps on one object at a time."""
+    """Poses hands with one hand layer and runs the trials of grasps on one object at a time, with any hand of
+    pipeline.sim.hands."""
 
     def __init__(self, asset: HandAsset, physics: Physics, protocol: Protocol,
                  softhand: SoftHandSettings = SoftHandSettings(), menagerie_root: Path | None = None) -> None:
@@ -119,78 +110,29 @@ class TrialRunner:
             out = self.layer(t(g.hand_rot), t(g.hand_pose), t(g.betas), t(g.hand_trans))
         return out.joints21[0].double().numpy(), out.vertices[0].double().numpy()
 
-    def capsule_scene(self, g: GraspToTest, parts: list, posed: tuple | None = None) -> mujoco.MjSpec:
-        """The MANO-capsule hand at g (posed: self.posed(g) when already computed) with the object."""
-        joints, verts = posed if posed is not None else self.posed(g)
-        bones, hinges = capsule_hand(joints, verts, self.owner, self.side)
-        spec = new_spec(self.physics)
-        add_capsule_hand(spec, bones, hinges, self.physics)
-        add_object(spec, parts, self.physics)
-        return spec
-
-    def softhand_scene(self, position: np.ndarray, rotation: np.ndarray, parts: list,
-                       withdraw: float = 0.0) -> mujoco.MjSpec:
-        """The SoftHand at its palm frame (position [3], rotation [3, 3]), moved withdraw metres back along its
-        palm's normal, with the object."""
-        spec = new_spec(self.physics)
-        add_softhand(spec, position - withdraw * rotation[:, 1], rotation, self.physics, self.softhand)
-        add_object(spec, parts, self.physics)
-        return spec
-
-    def softhand_placed(self, g: GraspToTest, parts: list) -> tuple[mujoco.MjSpec, mujoco.MjModel]:
-        """The SoftHand's scene, withdrawn along its palm's normal (5 mm steps, up to softhand.max_withdraw) until
-        the open hand is no deeper in the object than the protocol allows: it is larger than MANO's hand and its
-        straight open fingers can cut through an object that MANO's curled ones wrap around."""
-        position, rotation = softhand_pose(self.posed(g)[0], self.side, self.softhand.tilt_deg)
-
-        def place(back: float) -> tuple[mujoco.MjSpec, mujoco.MjModel, mujoco.MjData]:
-            spec = self.softhand_scene(position, rotation, parts, back)
-            model = spec.compile()
-            data = mujoco.MjData(model)
-            mujoco.mj_forward(model, data)
-            return spec, model, data
-
-        spec, model, _ = withdrawn(place, lambda p: deepest_contact(p[1], p[2], geom_owners(p[1])),
-                                   self.protocol.max_penetration_m, self.softhand.max_withdraw)
-        return spec, model
-
-    def robot_placed(self, g: GraspToTest, parts: list, hand: str) -> tuple[mujoco.MjModel, HandControl, np.ndarray]:
-        """The scene of g with a Menagerie hand retargeted to it, its control and fingertip residuals [F] (m)."""
-        if hand not in self.rigs:
+    def rig(self, robot: RobotHand) -> RobotRig:
+        """The Menagerie hand's rig, built at its first trial from menagerie_root."""
+        if robot.name not in self.rigs:
             if self.menagerie_root is None:
-                raise ValueError(f"the {hand} hand needs simulate.menagerie_root (a copy of mujoco_menagerie)")
-            self.rigs[hand] = RobotRig(self.menagerie_root, ROBOTS[hand], self.physics, self.protocol)
-        joints21 = self.posed(g)[0]
-        position, frame = softhand_pose(joints21, self.side, 0.0)
-        return self.rigs[hand].placed(joints21, position, frame, parts)
+                raise ValueError(f"the {robot.name} hand needs simulate.menagerie_root (a copy of mujoco_menagerie)")
+            self.rigs[robot.name] = RobotRig(self.menagerie_root, robot, self.physics, self.protocol)
+        return self.rigs[robot.name]
 
-    def trial(self, g: GraspToTest, parts: list, depth_of: MeshDepth, hand: str = "mano_capsule") -> TrialResult:
-        """The trial of g with hand (one of HANDS); a non-finite grasp is a failed trial, not an error.
+    def place(self, g: GraspToTest, parts: list, hand: str, depth_of: MeshDepth | None = None) -> PlacedHand:
+        """hand (a name of pipeline.sim.hands.HANDS) placed at g beside the object made of parts; depth_of, when
+        given, measures how deep a hand's mesh lies in the object."""
+        return HANDS[hand].place(self, g, parts, depth_of)
 
-        The MANO-capsule hand's penetration is its mesh's depth in the object; the other hands', their geoms'.
-        A robot hand's result records its median fingertip retargeting residual."""
+    def trial(self, g: GraspToTest, parts: list, depth_of: MeshDepth, hand: str = MANO_CAPSULE.name) -> TrialResult:
+        """The trial of g with hand; a non-finite grasp is a failed trial, not an error. A robot hand's result
+        records its median fingertip retargeting residual."""
         values = np.concatenate([g.hand_rot, g.hand_pose, g.betas, g.hand_trans])
         if not np.isfinite(values).all():
             return TrialResult.invalid("nan_prediction")
-        if hand in ROBOTS:
-            model, control, residual = self.robot_placed(g, parts, hand)
-            result = run_trial(model, control, self.protocol)
-            result.retarget_residual_m = float(np.median(residual))
-            return result
-        posed = None if hand == "softhand" else self.posed(g)
-        model, control = self.model_and_control(g, parts, hand, posed)
-        return run_trial(model, control, self.protocol, None if posed is None else depth_of(posed[1]))
-
-    def model_and_control(self, g: GraspToTest, parts: list, hand: str, posed: tuple | None = None
-                          ) -> tuple[mujoco.MjModel, HandControl]:
-        """The compiled scene of g with hand (one of HANDS) and how a trial drives that hand."""
-        if hand in ROBOTS:
-            return self.robot_placed(g, parts, hand)[:2]
-        if hand == "softhand":
-            model = self.softhand_placed(g, parts)[1]
-            return model, softhand_control(model)
-        model = self.capsule_scene(g, parts, posed).compile()
-        return model, capsule_control(model, self.physics)
+        placed = self.place(g, parts, hand, depth_of)
+        result = run_trial(placed.model, placed.control, self.protocol, placed.depth)
+        result.retarget_residual_m = placed.residual_m
+        return result
 
 
 def load_parts(collision_row: dict, base: Path) -> list:
@@ -222,7 +164,9 @@ def scene_xml(runner: TrialRunner, g: GraspToTest, parts: list, hand: str, visua
     """The MJCF of g's trial scene with hand (at the grasp, before the trial opens the fingers) and the object's
     textured mesh, for `python -m mujoco.viewer --mjcf=FILE`; the files it needs, to be written to the folder
     assets beside it."""
-    spec = runner.softhand_placed(g, parts)[0] if hand == "softhand" else runner.capsule_scene(g, parts)
+    spec = runner.place(g, parts, hand).spec
+    if spec is None:
+        raise ValueError(f"the {hand} hand's scenes are not saved as MJCF (only {', '.join(BUILT_IN)})")
     with tempfile.TemporaryDirectory() as tmp:  # MuJoCo reads the files to compile the scene
         spec.meshdir = spec.texturedir = tmp
         files = _add_visual(spec, visual, Path(tmp))

@@ -13,8 +13,9 @@ from pipeline.core import meshes, tables
 from pipeline.core.executor import map_ordered
 from pipeline.core.stats import wilson
 from pipeline.hand.asset import HandAsset
-from pipeline.sim.robots import ROBOTS, load_spec
-from pipeline.sim.runner import BUILT_IN_HANDS, GraspToTest, MeshDepth, TrialRunner, load_parts, scene_xml
+from pipeline.sim.hands import BUILT_IN, HANDS
+from pipeline.sim.robots import load_spec
+from pipeline.sim.runner import GraspToTest, MeshDepth, TrialRunner, load_parts, scene_xml
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import DIRECTIONS, FINGER_NAMES, Protocol, TrialResult
 
@@ -72,7 +73,7 @@ def _trial(runner: TrialRunner, g: GraspToTest, parts, depth: MeshDepth, hand: s
 
 
 def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], asset: HandAsset, physics: Physics,
-             protocol: Protocol, base: Path, hands: tuple[str, ...] = BUILT_IN_HANDS, workers: int = 1,
+             protocol: Protocol, base: Path, hands: tuple[str, ...] = BUILT_IN, workers: int = 1,
              menagerie_root: Path | None = None) -> pa.Table:
     """The trials table of every grasp to test, with each hand (Menagerie's read from menagerie_root), whose
     object has collision parts; one object per task."""
@@ -91,12 +92,12 @@ def simulate(objects: pa.Table, collision: pa.Table, tests: list[GraspToTest], a
 def robot_root(hands: list[str], root: str) -> Path | None:
     """The Menagerie copy that the robot hands among hands are read from, each model checked (None: no robot
     hand); a ValueError names what is missing."""
-    robots = [h for h in hands if h in ROBOTS]
+    robots = [HANDS[h].robot for h in hands if HANDS[h].robot is not None]
     if robots and not root:
-        raise ValueError(f"simulate.hands names {', '.join(robots)}, which needs simulate.menagerie_root: a copy "
-                         "of mujoco_menagerie")
-    for name in robots:
-        load_spec(Path(root), ROBOTS[name])
+        raise ValueError(f"simulate.hands names {', '.join(r.name for r in robots)}, which needs "
+                         "simulate.menagerie_root: a copy of mujoco_menagerie")
+    for robot in robots:
+        load_spec(Path(root), robot)
     return Path(root) if robots else None
 
 
@@ -134,7 +135,7 @@ def saved_scenes(wanted: list[str], tests: list[GraspToTest], objects: pa.Table,
             raise ValueError(f"no trial {key!r} to save: give variant/method/grasp_id or a grasp id, one of "
                              f"{len(by_key)} such as {some}")
         visual = meshes.load_object_mesh(rows[g.object_id], base)
-        for hand in BUILT_IN_HANDS:
+        for hand in BUILT_IN:
             stem = f"{g.variant}-{g.method}-{g.grasp_id}-{hand}".replace("/", "-")
             xml, files = scene_xml(runner, g, load_parts(parts[g.object_id], base), hand, visual, f"{stem}_files")
             out.append((f"{stem}.xml", xml, {f"{stem}_files/{name}": data for name, data in files.items()}))

@@ -15,6 +15,7 @@ from pipeline.core import config, tables
 from pipeline.core.cli import stage_params
 from pipeline.core.params_help import comments, describe_type
 from pipeline.core.settings import NonEmpty, Range, SettingsError
+from pipeline.sim.hands import HANDS
 from pipeline.steps.ingest import ingest
 from tests.conftest import ROOT
 from tests.stages.test_ingest_stage import exit_line, run_stage
@@ -146,8 +147,15 @@ def test_help_lists_every_key_with_its_type_value_and_comment(stage, capsys, mon
     cls, notes = config.SECTIONS[stage], comments(ROOT / "params.yaml")[stage]
     hints = typing.get_type_hints(cls, include_extras=True)
     for f in dataclasses.fields(cls):
-        assert f"  {stage}.{f.name} = " in out and f"({describe_type(hints[f.name])})" in out, f.name
+        assert f"  {stage}.{f.name} = " in out and f"({describe_type(hints[f.name])}" in out, f.name
         assert notes.get(f.name, "") in out
+
+
+def test_help_lists_the_registry_s_names_where_a_key_must_be_one_of_them(capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    with pytest.raises(SystemExit):
+        importlib.import_module("stages.simulate").main(["--help"])
+    assert f"(list of strings, at least one; each one of {' | '.join(HANDS)})" in capsys.readouterr().out
 
 
 def test_help_shows_types_in_words():

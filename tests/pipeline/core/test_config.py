@@ -12,7 +12,7 @@ import yaml
 from pipeline.core import config
 from pipeline.core.params import load_settings
 from pipeline.objects.families import DEFAULT_FAMILIES
-from pipeline.sim.runner import HANDS
+from pipeline.sim.hands import HANDS
 from pipeline.splat.render import BACKENDS
 from tests.conftest import ROOT
 
@@ -99,8 +99,7 @@ def test_no_library_default_contradicts_params_yaml(section):
 
 def test_the_choices_of_the_types_are_the_code_s():
     assert set(typing.get_args(config.Backend)) <= set(BACKENDS)
-    hands = typing.get_type_hints(config.Simulate)["hands"]
-    assert typing.get_args(typing.get_args(hands)[0]) == HANDS
+    assert set(PARAMS["simulate"]["hands"]) <= set(HANDS)  # the rest of simulate.hands: the stage's choices
 
 
 def test_the_catalog_s_default_families_are_params_yaml_s():

@@ -110,13 +110,13 @@ def test_table_one_puts_the_paper_s_rows_beside_this_run_s_in_the_shared_columns
                         "40 [10, 80] n=5", 20.0, "25 [5, 70] n=4", "60 [30, 85] n=4", "20 [5, 50] n=4"]
 
 
-def test_table_one_gains_both_rules_of_each_robot_hand_the_run_tried():
+def test_table_one_gains_both_rules_of_each_other_hand_the_run_tried():
     metrics = {"full": {"results": {}, "inference_s_per_image_median": {}}}
     rate = {"contact_rate": 0.5, "contact_low": 0.15, "contact_high": 0.85, "hold_rate": 0.25, "hold_low": 0.05,
             "hold_high": 0.7, "trials": 4}
     simulate = {f"{m}/{h}/test": rate for m in ("full/model", "ground_truth/ground_truth")
                 for h in (*sections.HANDS, "shadow")}
-    assert sections.robot_hands(simulate) == ["shadow"] and sections.robot_hands({}) == []
+    assert sections.other_hands(simulate) == ["shadow"] and sections.other_hands({}) == []
     html = sections.results_section(metrics, simulate, "full")
     header = sections.table_one_header(["shadow"])
     assert header[-2:] == ["Shadow Hand: contact rule %", "Shadow Hand: hold rule %"]

@@ -8,8 +8,9 @@ import torch
 from pipeline.hand import HandLayer
 from pipeline.ingest.graspxl import read_sequence
 from pipeline.sim.capsule_hand import palm_side
+from pipeline.sim.hands import ROBOTS
 from pipeline.sim.retarget import Retargeter, Weights
-from pipeline.sim.robots import MANO_TIPS, ROBOTS, hinge_joints, kinematic_model
+from pipeline.sim.robots import MANO_TIPS, hinge_joints, kinematic_model
 from pipeline.sim.softhand import softhand_pose
 
 

@@ -5,8 +5,8 @@ as far as it may go)."""
 import mujoco
 import numpy as np
 
+from pipeline.sim.hands import ROBOTS
 from pipeline.sim.robot_rig import MAX_WITHDRAW, RobotRig
-from pipeline.sim.robots import ROBOTS
 from pipeline.sim.runner import TrialRunner, ground_truth
 from pipeline.sim.scene import Physics
 from pipeline.sim.softhand import softhand_pose

@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from pipeline.sim.hands import ROBOTS
 from pipeline.sim.robots import (
-    ROBOTS,
     RobotModelError,
     actuator_map,
     closing_signs,

@@ -15,8 +15,8 @@ from pipeline.grasp.synthesize import SynthSettings, final_tries, synthesize_gra
 from pipeline.objects.catalog import generate_object
 from pipeline.objects.families import FAMILIES
 from pipeline.sim.collision import DecompositionSettings, decompose
-from pipeline.sim.robots import ROBOTS
-from pipeline.sim.runner import HANDS, GraspToTest, MeshDepth, TrialRunner
+from pipeline.sim.hands import HANDS, MANO_CAPSULE
+from pipeline.sim.runner import GraspToTest, MeshDepth, TrialRunner
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol, run_trial, sim_warnings
 
@@ -42,10 +42,10 @@ def family_grasps(open_hand):
 
 @pytest.mark.parametrize("hand", HANDS)
 def test_every_hand_and_family_steps_without_warnings(family_grasps, open_hand, hand, request):
-    root = request.getfixturevalue("menagerie") if hand in ROBOTS else None
+    root = None if HANDS[hand].built_in else request.getfixturevalue("menagerie")
     runner, rng = TrialRunner(open_hand, Physics(), Protocol(), menagerie_root=root), np.random.default_rng(0)
     for family, (g, parts, depth) in family_grasps.items():
-        model, _ = runner.model_and_control(g, parts, hand)
+        model = runner.place(g, parts, hand).model
         data = mujoco.MjData(model)
         low, high = model.actuator_ctrlrange.T if model.nu else (np.zeros(0), np.zeros(0))
         for _ in range(200):
@@ -57,7 +57,8 @@ def test_every_hand_and_family_steps_without_warnings(family_grasps, open_hand, 
 
 def test_a_trial_whose_simulation_warns_is_not_scored(family_grasps, open_hand):
     g, parts, _ = family_grasps["box"]
-    model, control = TrialRunner(open_hand, Physics(), Protocol()).model_and_control(g, parts, "mano_capsule")
+    placed = TrialRunner(open_hand, Physics(), Protocol()).place(g, parts, MANO_CAPSULE.name)
+    model, control = placed.model, placed.control
     bad = dataclasses.replace(control, closed_ctrl=np.full_like(control.closed_ctrl, np.nan))
     result = run_trial(model, bad, Protocol())
     assert result.failure == "sim_warning" and not result.contact_success and not result.hold_success

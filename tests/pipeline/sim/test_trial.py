@@ -8,7 +8,8 @@ from scipy.spatial.transform import Rotation
 
 from pipeline.core import meshes
 from pipeline.sim.capsule_hand import palm_normal
-from pipeline.sim.robots import ROBOTS, hinge_joints
+from pipeline.sim.hands import BUILT_IN, ROBOTS
+from pipeline.sim.robots import hinge_joints
 from pipeline.sim.runner import TrialRunner, ground_truth, scene_xml
 from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol, withdrawn
@@ -48,7 +49,7 @@ def test_a_saved_scene_loads_in_mujoco_with_the_textured_mesh(box_grasps, open_h
     root, t, parts, _ = box_grasps
     visual = meshes.load_object_mesh(t.objects.to_pylist()[0], Path(root))
     runner = TrialRunner(open_hand, Physics(), Protocol())
-    for hand in ("mano_capsule", "softhand"):
+    for hand in BUILT_IN:
         xml, files = scene_xml(runner, ground_truth(t.grasps)[0], parts, hand, visual, f"{hand}_files")
         for name, data in files.items():
             (tmp_path / f"{hand}_files").mkdir(exist_ok=True)
@@ -65,7 +66,8 @@ def test_robot_hands_try_the_ground_truth_grasps_from_their_retargeted_pose(box_
     runner = TrialRunner(open_hand, Physics(), Protocol(), menagerie_root=menagerie)
     for hand in ROBOTS:
         g = ground_truth(t.grasps)[0]
-        model, control = runner.model_and_control(g, parts, hand)
+        placed = runner.place(g, parts, hand)
+        model, control = placed.model, placed.control
         low, high = model.jnt_range[hinge_joints(model)].T
         assert ((low - 1e-9 <= control.grasp_qpos) & (control.grasp_qpos <= high + 1e-9)).all()
         assert ((low - 1e-9 <= control.open_qpos) & (control.open_qpos <= high + 1e-9)).all()
@@ -78,7 +80,7 @@ def test_robot_hands_try_the_ground_truth_grasps_from_their_retargeted_pose(box_
 def test_a_robot_hand_without_a_menagerie_root_says_what_it_needs(box_grasps, open_hand):
     _, t, parts, depth = box_grasps
     with pytest.raises(ValueError, match="simulate.menagerie_root"):
-        TrialRunner(open_hand, Physics(), Protocol()).model_and_control(ground_truth(t.grasps)[0], parts, "shadow")
+        TrialRunner(open_hand, Physics(), Protocol()).place(ground_truth(t.grasps)[0], parts, "shadow")
 
 
 def test_withdrawn_stops_at_the_first_clear_position_or_at_its_reach():
