@@ -68,8 +68,8 @@ unset PYTHONDONTWRITEBYTECODE
 
 case "${1:-}" in
   repro) dvc repro && echo "setup: the report is at $PWD/$(report_path)" ;;
-  study) python -m pipeline.study --check
-         python -m pipeline.study.timing study/stage_times.json --cwd study -- dvc repro
+  study) python -m tools.study --check
+         python -m tools.stage_times study/stage_times.json --cwd study -- dvc repro
          mkdir -p study/published && cp study/metrics/table1.json study/published/table1.json  # the default's report shows it
          echo "setup: the study's report is at $PWD/study/$(report_path study/params.yaml)" ;;
   test) workers="${GRASPLAT_TEST_WORKERS:-$(python -m tests.workers)}"  # the CPUs usable here, one per 3 GiB

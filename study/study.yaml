@@ -1,4 +1,4 @@
-# The study's changes to ../params.yaml (every other value is the default's). `python -m pipeline.study` writes
+# The study's changes to ../params.yaml (every other value is the default's). `python -m tools.study` writes
 # params.yaml and dvc.yaml here from this file; `bash setup.sh study` runs them (see ../README.md, "The study").
 synthesize:
   num_objects: 110              # eleven of each of the ten families: about 100 keep five or more grasps

@@ -2,9 +2,9 @@ import pytest
 
 from pipeline.core import tables
 from pipeline.core.views import read_pngs
-from pipeline.export_views import export_pngs, main, safe_name
 from pipeline.render.views import RenderSettings
 from pipeline.steps.render import render_dataset
+from tools.export_views import export_pngs, main, safe_name
 
 SETTINGS = RenderSettings(size=32, object_views=4, heldout_every=4, grasp_views=2, input_views=2, hand_poses=2,
                           hand_views=2)

@@ -1,4 +1,4 @@
-"""`python -m pipeline.export_ply IN OUT`: a copy of a 3DGS PLY with its colour SH zero-padded to degree 3, for
+"""`python -m tools.export_ply IN OUT`: a copy of a 3DGS PLY with its colour SH zero-padded to degree 3, for
 loaders that assume it (the INRIA reference loads at degree 3 and refuses the objects' degree 2, the hand's 1)."""
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ def pad_sh(splats: Splats, degree: int = 3) -> Splats:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m pipeline.export_ply", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m tools.export_ply", description=__doc__)
     parser.add_argument("source", type=Path, help="a 3DGS PLY (e.g. data/hand_splat/hand.ply)")
     parser.add_argument("out", type=Path, help="the PLY to write")
     parser.add_argument("--degree", type=int, default=3, choices=range(4), help="SH degree to pad to (default 3)")

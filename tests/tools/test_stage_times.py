@@ -3,7 +3,7 @@ import sys
 
 import pytest
 
-from pipeline.study.timing import StageClock, main
+from tools.stage_times import StageClock, main
 
 
 class FakeClock:

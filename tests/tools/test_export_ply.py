@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from pipeline.export_ply import main, pad_sh
 from pipeline.handsplat.model import bind_to_faces, from_splats, to_splats
 from pipeline.splat.ply import read_ply, write_ply
+from tools.export_ply import main, pad_sh
 
 
 def test_the_hand_ply_padded_to_degree_3_keeps_its_colours_and_its_binding(open_hand, tmp_path, capsys):

@@ -1,4 +1,4 @@
-"""`python -m pipeline.export_views OUT`: the rendered views as loose PNG files, for people who want files."""
+"""`python -m tools.export_views OUT`: the rendered views as loose PNG files, for people who want files."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ def export_pngs(rows: list[dict], base: Path, out: Path, columns: tuple[str, ...
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m pipeline.export_views", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m tools.export_views", description=__doc__)
     parser.add_argument("out", type=Path, help="folder to write into (created)")
     parser.add_argument("--views", type=Path, default=DEFAULT_VIEWS, help=f"views table (default {DEFAULT_VIEWS})")
     parser.add_argument("--kind", action="append", help="only views of this kind (object, hand, grasp, input, "

@@ -1,4 +1,4 @@
-"""`python -m pipeline.study.timing OUT.json [--cwd DIR] -- dvc repro`: run the command, showing its output as it
+"""`python -m tools.stage_times OUT.json [--cwd DIR] -- dvc repro`: run the command, showing its output as it
 comes (in a pseudo-terminal when this is a terminal, so progress bars draw), and time each stage from its
 "Running stage" line to the next; prints the table and writes it (seconds per stage and the total) to OUT.json
 when any stage ran. Exits with the command's status."""
@@ -70,7 +70,7 @@ def run(cmd: list[str], cwd: Path, clock: StageClock) -> int:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m pipeline.study.timing", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m tools.stage_times", description=__doc__)
     parser.add_argument("out", type=Path, help="JSON file for the stage times")
     parser.add_argument("--cwd", type=Path, default=Path("."), help="folder to run the command in")
     parser.add_argument("cmd", nargs="+", help="the command, after --")
@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> None:
     try:
         code = run(args.cmd, args.cwd, clock)
     except OSError as exc:
-        raise SystemExit(f"pipeline.study.timing: cannot run {args.cmd[0]}: {exc}") from None
+        raise SystemExit(f"tools.stage_times: cannot run {args.cmd[0]}: {exc}") from None
     result = clock.finish()
     for name, seconds in result["stages"].items():
         print(f"stage time  {name:<28} {seconds / 60:6.1f} min")

@@ -4,13 +4,13 @@ import pytest
 import yaml
 
 from pipeline.core.params import load_settings
-from pipeline.study.config import StudyConfigError, stale, study_dvcfile, study_params
+from tools.study import StudyConfigError, stale, study_dvcfile, study_params
 
-ROOT = Path(__file__).resolve().parents[3]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_the_generated_study_files_are_up_to_date():
-    assert stale(ROOT) == [], "run python -m pipeline.study"
+    assert stale(ROOT) == [], "run python -m tools.study"
 
 
 def test_study_stages_are_the_defaults_run_from_study_against_the_repository_code():

@@ -1,1 +1,0 @@
-"""The study: a second, larger configuration of the same pipeline in study/, generated from the default's."""
