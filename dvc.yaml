@@ -2,6 +2,8 @@
 # is in inputs/dvc.yaml (DVC runs it first, as every stage here depends on its output).
 # A stage whose section has `workers` lists that section's other keys one by one: how many processes run the work
 # does not change what they write, so changing it reruns nothing (tests/test_dvc_yaml.py checks the lists).
+# Code deps list each pipeline/core module a stage imports, so an edit there reruns only those stages; other
+# packages are listed whole or file by file, as the stage imports them (tests/test_dvc_yaml.py names what is missing).
 stages:
   synthesize:
     cmd: python -m stages.synthesize
@@ -10,7 +12,24 @@ stages:
       - stages/__init__.py
       - stages/synthesize.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/camera.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/meshes.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/preview.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/rejects.py
+      - pipeline/core/rotations.py
+      - pipeline/core/safe_pickle.py
+      - pipeline/core/settings.py
+      - pipeline/core/tables.py
       - pipeline/steps/__init__.py
       - pipeline/steps/synthesize.py
       - pipeline/grasp
@@ -48,7 +67,23 @@ stages:
       - stages/__init__.py
       - stages/ingest.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/camera.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/meshes.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/rejects.py
+      - pipeline/core/rotations.py
+      - pipeline/core/safe_pickle.py
+      - pipeline/core/settings.py
+      - pipeline/core/tables.py
       - pipeline/steps/__init__.py
       - pipeline/steps/ingest.py
       - pipeline/grasp/__init__.py
@@ -70,7 +105,26 @@ stages:
         - stages/__init__.py
         - stages/render.py
         - pipeline/__init__.py
-        - pipeline/core
+        - pipeline/core/__init__.py
+        - pipeline/core/atomic.py
+        - pipeline/core/camera.py
+        - pipeline/core/cli.py
+        - pipeline/core/config.py
+        - pipeline/core/executor.py
+        - pipeline/core/ids.py
+        - pipeline/core/meshes.py
+        - pipeline/core/params.py
+        - pipeline/core/params_help.py
+        - pipeline/core/preview.py
+        - pipeline/core/producers.py
+        - pipeline/core/progress.py
+        - pipeline/core/rejects.py
+        - pipeline/core/rotations.py
+        - pipeline/core/safe_pickle.py
+        - pipeline/core/settings.py
+        - pipeline/core/shards.py
+        - pipeline/core/tables.py
+        - pipeline/core/views.py
         - pipeline/steps/__init__.py
         - pipeline/steps/render.py
         - pipeline/hand
@@ -101,7 +155,19 @@ stages:
       - stages/__init__.py
       - stages/shards.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/settings.py
+      - pipeline/core/shards.py
+      - pipeline/core/tables.py
       - pipeline/steps/__init__.py
       - pipeline/steps/shards.py
       - ${shards.dir}/render
@@ -117,7 +183,26 @@ stages:
         - stages/__init__.py
         - stages/fit_objects.py
         - pipeline/__init__.py
-        - pipeline/core
+        - pipeline/core/__init__.py
+        - pipeline/core/atomic.py
+        - pipeline/core/camera.py
+        - pipeline/core/cli.py
+        - pipeline/core/config.py
+        - pipeline/core/executor.py
+        - pipeline/core/ids.py
+        - pipeline/core/meshes.py
+        - pipeline/core/params.py
+        - pipeline/core/params_help.py
+        - pipeline/core/preview.py
+        - pipeline/core/producers.py
+        - pipeline/core/progress.py
+        - pipeline/core/rejects.py
+        - pipeline/core/rotations.py
+        - pipeline/core/sets.py
+        - pipeline/core/settings.py
+        - pipeline/core/shards.py
+        - pipeline/core/tables.py
+        - pipeline/core/views.py
         - pipeline/steps/__init__.py
         - pipeline/steps/fit_objects.py
         - pipeline/splat
@@ -146,7 +231,19 @@ stages:
       - stages/__init__.py
       - stages/shards.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/settings.py
+      - pipeline/core/shards.py
+      - pipeline/core/tables.py
       - pipeline/steps/__init__.py
       - pipeline/steps/shards.py
       - ${shards.dir}/fit_objects
@@ -161,7 +258,23 @@ stages:
       - stages/__init__.py
       - stages/fit_hand.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/camera.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/preview.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/rotations.py
+      - pipeline/core/safe_pickle.py
+      - pipeline/core/settings.py
+      - pipeline/core/tables.py
+      - pipeline/core/views.py
       - pipeline/steps/__init__.py
       - pipeline/steps/fit_hand.py
       - pipeline/hand
@@ -182,7 +295,20 @@ stages:
       - stages/__init__.py
       - stages/collision.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/meshes.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/rejects.py
+      - pipeline/core/settings.py
+      - pipeline/core/tables.py
       - pipeline/steps/__init__.py
       - pipeline/steps/collision.py
       - pipeline/sim/__init__.py
@@ -207,7 +333,23 @@ stages:
         - stages/__init__.py
         - stages/train.py
         - pipeline/__init__.py
-        - pipeline/core
+        - pipeline/core/__init__.py
+        - pipeline/core/atomic.py
+        - pipeline/core/camera.py
+        - pipeline/core/cli.py
+        - pipeline/core/config.py
+        - pipeline/core/executor.py
+        - pipeline/core/ids.py
+        - pipeline/core/params.py
+        - pipeline/core/params_help.py
+        - pipeline/core/producers.py
+        - pipeline/core/progress.py
+        - pipeline/core/rotations.py
+        - pipeline/core/safe_pickle.py
+        - pipeline/core/sets.py
+        - pipeline/core/settings.py
+        - pipeline/core/tables.py
+        - pipeline/core/views.py
         - pipeline/steps/__init__.py
         - pipeline/steps/train.py
         - pipeline/hand
@@ -240,7 +382,23 @@ stages:
         - stages/__init__.py
         - stages/evaluate.py
         - pipeline/__init__.py
-        - pipeline/core
+        - pipeline/core/__init__.py
+        - pipeline/core/atomic.py
+        - pipeline/core/camera.py
+        - pipeline/core/cli.py
+        - pipeline/core/config.py
+        - pipeline/core/executor.py
+        - pipeline/core/ids.py
+        - pipeline/core/params.py
+        - pipeline/core/params_help.py
+        - pipeline/core/producers.py
+        - pipeline/core/progress.py
+        - pipeline/core/rotations.py
+        - pipeline/core/safe_pickle.py
+        - pipeline/core/sets.py
+        - pipeline/core/settings.py
+        - pipeline/core/tables.py
+        - pipeline/core/views.py
         - pipeline/steps/__init__.py
         - pipeline/steps/evaluate.py
         - pipeline/hand
@@ -266,7 +424,22 @@ stages:
       - stages/__init__.py
       - stages/simulate.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/meshes.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/rotations.py
+      - pipeline/core/safe_pickle.py
+      - pipeline/core/settings.py
+      - pipeline/core/stats.py
+      - pipeline/core/tables.py
       - pipeline/steps/__init__.py
       - pipeline/steps/simulate.py
       - pipeline/grasp/__init__.py
@@ -319,7 +492,20 @@ stages:
       - stages/__init__.py
       - stages/compare.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/sets.py
+      - pipeline/core/settings.py
+      - pipeline/core/stats.py
+      - pipeline/core/tables.py
       - pipeline/steps/__init__.py
       - pipeline/steps/compare.py
       - pipeline/model/__init__.py
@@ -345,7 +531,23 @@ stages:
       - stages/__init__.py
       - stages/report.py
       - pipeline/__init__.py
-      - pipeline/core
+      - pipeline/core/__init__.py
+      - pipeline/core/atomic.py
+      - pipeline/core/camera.py
+      - pipeline/core/cli.py
+      - pipeline/core/config.py
+      - pipeline/core/executor.py
+      - pipeline/core/ids.py
+      - pipeline/core/params.py
+      - pipeline/core/params_help.py
+      - pipeline/core/producers.py
+      - pipeline/core/progress.py
+      - pipeline/core/rotations.py
+      - pipeline/core/safe_pickle.py
+      - pipeline/core/sets.py
+      - pipeline/core/settings.py
+      - pipeline/core/tables.py
+      - pipeline/core/views.py
       - pipeline/steps/__init__.py
       - pipeline/steps/report.py
       - pipeline/grasp/__init__.py

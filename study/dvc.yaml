@@ -8,7 +8,24 @@ stages:
     - ../stages/__init__.py
     - ../stages/synthesize.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/camera.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/meshes.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/preview.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/rejects.py
+    - ../pipeline/core/rotations.py
+    - ../pipeline/core/safe_pickle.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/tables.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/synthesize.py
     - ../pipeline/grasp
@@ -46,7 +63,23 @@ stages:
     - ../stages/__init__.py
     - ../stages/ingest.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/camera.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/meshes.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/rejects.py
+    - ../pipeline/core/rotations.py
+    - ../pipeline/core/safe_pickle.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/tables.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/ingest.py
     - ../pipeline/grasp/__init__.py
@@ -68,7 +101,26 @@ stages:
       - ../stages/__init__.py
       - ../stages/render.py
       - ../pipeline/__init__.py
-      - ../pipeline/core
+      - ../pipeline/core/__init__.py
+      - ../pipeline/core/atomic.py
+      - ../pipeline/core/camera.py
+      - ../pipeline/core/cli.py
+      - ../pipeline/core/config.py
+      - ../pipeline/core/executor.py
+      - ../pipeline/core/ids.py
+      - ../pipeline/core/meshes.py
+      - ../pipeline/core/params.py
+      - ../pipeline/core/params_help.py
+      - ../pipeline/core/preview.py
+      - ../pipeline/core/producers.py
+      - ../pipeline/core/progress.py
+      - ../pipeline/core/rejects.py
+      - ../pipeline/core/rotations.py
+      - ../pipeline/core/safe_pickle.py
+      - ../pipeline/core/settings.py
+      - ../pipeline/core/shards.py
+      - ../pipeline/core/tables.py
+      - ../pipeline/core/views.py
       - ../pipeline/steps/__init__.py
       - ../pipeline/steps/render.py
       - ../pipeline/hand
@@ -99,7 +151,19 @@ stages:
     - ../stages/__init__.py
     - ../stages/shards.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/shards.py
+    - ../pipeline/core/tables.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/shards.py
     - ${shards.dir}/render
@@ -115,7 +179,26 @@ stages:
       - ../stages/__init__.py
       - ../stages/fit_objects.py
       - ../pipeline/__init__.py
-      - ../pipeline/core
+      - ../pipeline/core/__init__.py
+      - ../pipeline/core/atomic.py
+      - ../pipeline/core/camera.py
+      - ../pipeline/core/cli.py
+      - ../pipeline/core/config.py
+      - ../pipeline/core/executor.py
+      - ../pipeline/core/ids.py
+      - ../pipeline/core/meshes.py
+      - ../pipeline/core/params.py
+      - ../pipeline/core/params_help.py
+      - ../pipeline/core/preview.py
+      - ../pipeline/core/producers.py
+      - ../pipeline/core/progress.py
+      - ../pipeline/core/rejects.py
+      - ../pipeline/core/rotations.py
+      - ../pipeline/core/sets.py
+      - ../pipeline/core/settings.py
+      - ../pipeline/core/shards.py
+      - ../pipeline/core/tables.py
+      - ../pipeline/core/views.py
       - ../pipeline/steps/__init__.py
       - ../pipeline/steps/fit_objects.py
       - ../pipeline/splat
@@ -144,7 +227,19 @@ stages:
     - ../stages/__init__.py
     - ../stages/shards.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/shards.py
+    - ../pipeline/core/tables.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/shards.py
     - ${shards.dir}/fit_objects
@@ -159,7 +254,23 @@ stages:
     - ../stages/__init__.py
     - ../stages/fit_hand.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/camera.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/preview.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/rotations.py
+    - ../pipeline/core/safe_pickle.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/tables.py
+    - ../pipeline/core/views.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/fit_hand.py
     - ../pipeline/hand
@@ -180,7 +291,20 @@ stages:
     - ../stages/__init__.py
     - ../stages/collision.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/meshes.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/rejects.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/tables.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/collision.py
     - ../pipeline/sim/__init__.py
@@ -205,7 +329,23 @@ stages:
       - ../stages/__init__.py
       - ../stages/train.py
       - ../pipeline/__init__.py
-      - ../pipeline/core
+      - ../pipeline/core/__init__.py
+      - ../pipeline/core/atomic.py
+      - ../pipeline/core/camera.py
+      - ../pipeline/core/cli.py
+      - ../pipeline/core/config.py
+      - ../pipeline/core/executor.py
+      - ../pipeline/core/ids.py
+      - ../pipeline/core/params.py
+      - ../pipeline/core/params_help.py
+      - ../pipeline/core/producers.py
+      - ../pipeline/core/progress.py
+      - ../pipeline/core/rotations.py
+      - ../pipeline/core/safe_pickle.py
+      - ../pipeline/core/sets.py
+      - ../pipeline/core/settings.py
+      - ../pipeline/core/tables.py
+      - ../pipeline/core/views.py
       - ../pipeline/steps/__init__.py
       - ../pipeline/steps/train.py
       - ../pipeline/hand
@@ -238,7 +378,23 @@ stages:
       - ../stages/__init__.py
       - ../stages/evaluate.py
       - ../pipeline/__init__.py
-      - ../pipeline/core
+      - ../pipeline/core/__init__.py
+      - ../pipeline/core/atomic.py
+      - ../pipeline/core/camera.py
+      - ../pipeline/core/cli.py
+      - ../pipeline/core/config.py
+      - ../pipeline/core/executor.py
+      - ../pipeline/core/ids.py
+      - ../pipeline/core/params.py
+      - ../pipeline/core/params_help.py
+      - ../pipeline/core/producers.py
+      - ../pipeline/core/progress.py
+      - ../pipeline/core/rotations.py
+      - ../pipeline/core/safe_pickle.py
+      - ../pipeline/core/sets.py
+      - ../pipeline/core/settings.py
+      - ../pipeline/core/tables.py
+      - ../pipeline/core/views.py
       - ../pipeline/steps/__init__.py
       - ../pipeline/steps/evaluate.py
       - ../pipeline/hand
@@ -264,7 +420,22 @@ stages:
     - ../stages/__init__.py
     - ../stages/simulate.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/meshes.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/rotations.py
+    - ../pipeline/core/safe_pickle.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/stats.py
+    - ../pipeline/core/tables.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/simulate.py
     - ../pipeline/grasp/__init__.py
@@ -317,7 +488,20 @@ stages:
     - ../stages/__init__.py
     - ../stages/compare.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/sets.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/stats.py
+    - ../pipeline/core/tables.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/compare.py
     - ../pipeline/model/__init__.py
@@ -343,7 +527,23 @@ stages:
     - ../stages/__init__.py
     - ../stages/report.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/camera.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/ids.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/rotations.py
+    - ../pipeline/core/safe_pickle.py
+    - ../pipeline/core/sets.py
+    - ../pipeline/core/settings.py
+    - ../pipeline/core/tables.py
+    - ../pipeline/core/views.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/report.py
     - ../pipeline/grasp/__init__.py

@@ -115,9 +115,18 @@ def test_no_stage_before_train_reruns_when_the_training_data_loader_changes():
     assert _dependents("pipeline/model/data.py") <= {"train", "evaluate", "simulate", "report"}
 
 
-def test_dvc_yaml_lists_each_package_once_per_stage():
-    lines = sum(len(_code_deps(name)) for name in stage_modules() if name != "inputs")  # inputs came after
-    assert lines <= 124, f"{lines} code-dep lines in dvc.yaml (at most half of the 249 before pipeline/core)"
+def test_dvc_yaml_lists_each_package_but_pipeline_core_once_per_stage():
+    lines = sum(len([d for d in _code_deps(name) if not d.startswith("pipeline/core/")]) for name in stage_modules()
+                if name != "inputs")  # inputs came after
+    assert lines <= 110, f"{lines} code-dep lines in dvc.yaml besides pipeline/core's (at most 110)"
+
+
+def test_an_edit_to_one_module_of_pipeline_core_reruns_only_the_stages_that_import_it():
+    """pipeline/core is listed module by module: with the folder listed whole, every edit of it reran all
+    fourteen stages."""
+    assert _dependents("pipeline/core/stats.py") == {"simulate", "compare"}
+    assert _dependents("pipeline/core/shards.py") == {"render", "render_merge", "fit_objects", "fit_objects_merge"}
+    assert len(_dependents("pipeline/core/cli.py")) == len(stage_modules()) == 14
 
 
 NOT_OUTPUTS = {"workers"}  # keys that say how work runs, not what it writes: no stage's DVC params

@@ -11,7 +11,16 @@ stages:
     - ../stages/__init__.py
     - ../stages/inputs.py
     - ../pipeline/__init__.py
-    - ../pipeline/core
+    - ../pipeline/core/__init__.py
+    - ../pipeline/core/atomic.py
+    - ../pipeline/core/cli.py
+    - ../pipeline/core/config.py
+    - ../pipeline/core/executor.py
+    - ../pipeline/core/params.py
+    - ../pipeline/core/params_help.py
+    - ../pipeline/core/producers.py
+    - ../pipeline/core/progress.py
+    - ../pipeline/core/settings.py
     - ../pipeline/steps/__init__.py
     - ../pipeline/steps/inputs.py
     params:

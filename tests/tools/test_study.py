@@ -29,7 +29,7 @@ def test_the_study_fingerprints_its_own_inputs_from_study_against_the_repository
     inputs = study_dvcfile(yaml.safe_load((ROOT / "inputs" / "dvc.yaml").read_text()))
     stage = inputs["stages"]["inputs"]
     assert stage["wdir"] == ".." and stage["cmd"] == "PYTHONPATH=.. python -m stages.inputs"
-    assert inputs["vars"] == ["../params.yaml:inputs"] and "../pipeline/core" in stage["deps"]
+    assert inputs["vars"] == ["../params.yaml:inputs"] and "../pipeline/core/cli.py" in stage["deps"]
 
 
 def test_overrides_must_name_existing_parameters_and_replace_variants_whole():
