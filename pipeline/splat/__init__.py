@@ -1,1 +1,2 @@
-"""3D Gaussian Splatting: the INRIA PLY format (and, to come, the rasteriser backends and fitting)."""
+"""3D Gaussian Splatting: the rasteriser backends behind one call, the INRIA PLY format (and its compressed form),
+and fitting Gaussians to an object's views."""
