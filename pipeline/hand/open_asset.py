@@ -11,6 +11,8 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import io
+import logging
 import os
 import sys
 from dataclasses import dataclass
@@ -20,9 +22,13 @@ import numpy as np
 import scipy
 from scipy.spatial import ConvexHull
 
+from pipeline.core import atomic
 from pipeline.hand import anatomy, sdf
 from pipeline.hand import asset as asset_module
 from pipeline.hand.asset import HandAsset, load_npz, save_npz
+
+log = logging.getLogger("grasplat.hand")
+SHIPPED = Path(__file__).with_name("open_hand.npz")  # the generated asset, shipped: every machine reads these bytes
 
 NUM_VERTS = 778
 OPEN_ASSET_NAME = "grasplat-open-hand"  # the asset's name: results computed with it say so
@@ -452,18 +458,49 @@ def _rewrap(d: HandDims, offset: np.ndarray) -> np.ndarray:
     return geometry(d, _seed_positions(d, skeleton(d), topology())[0] + offset, iterations=10)
 
 
-def _cache_path() -> Path:
-    """Cache file keyed by the generator's source and the numeric libraries it depends on."""
-    h = hashlib.sha256(f"{np.__version__} {scipy.__version__}".encode())
+def generator_fingerprint() -> str:
+    """SHA-256 of the generator's sources: an asset file written by another version of them is not used."""
+    h = hashlib.sha256()
     for module in (sdf, anatomy, asset_module, sys.modules[__name__]):
         h.update(Path(module.__file__).read_bytes())
+    return h.hexdigest()
+
+
+def _cache_path() -> Path:
+    """Cache file keyed by the generator's source and the numeric libraries it depends on."""
+    h = hashlib.sha256(f"{np.__version__} {scipy.__version__} {generator_fingerprint()}".encode())
     root = Path(os.environ.get("GRASPLAT_CACHE_DIR") or Path.home() / ".cache" / "grasplat")
     return root / f"open_hand-{h.hexdigest()[:16]}.npz"
 
 
+def write_shipped(asset: HandAsset, path: Path = SHIPPED) -> None:
+    """The asset as the file the package ships (compressed, with the generator's fingerprint), atomically."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, name=np.array(asset.name), generator=np.array(generator_fingerprint()),
+                        **asset.arrays())
+    atomic.write_bytes(Path(path), buf.getvalue())
+
+
+def shipped_asset(path: Path = SHIPPED) -> HandAsset | None:
+    """The shipped asset, or None when the file is missing or another generator wrote it."""
+    if not Path(path).is_file():
+        return None
+    with np.load(path, allow_pickle=False) as data:
+        if str(data["generator"]) != generator_fingerprint():
+            return None
+    return load_npz(path)
+
+
 @functools.lru_cache(maxsize=1)
 def build_open_asset() -> HandAsset:
-    """The open hand asset (from the user cache when the generator is unchanged)."""
+    """The open hand asset: the shipped file, so that every machine reads the same arrays (generated with another
+    CPU's BLAS kernels they would differ in their last bits); generated and cached in the user cache when the
+    generator has changed since the file was written."""
+    shipped = shipped_asset()
+    if shipped is not None:
+        return shipped
+    log.warning("%s was written by another version of the generator: generating the open hand asset (run "
+                "`python -m tools.open_hand` to ship the new one)", SHIPPED)
     path = _cache_path()
     if path.is_file():
         return load_npz(path)
