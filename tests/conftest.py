@@ -1,8 +1,10 @@
-"""Shared fixtures: the project root, the GraspXL example and Menagerie's hands beside the checkout, and the open
-hand."""
+"""Shared fixtures: the project root, the GraspXL example and Menagerie's hands beside the checkout, the open
+hand, and PlayCanvas's splat-transform from npm."""
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -12,6 +14,7 @@ import pipeline  # noqa: F401  (chooses MuJoCo's off-screen GL backend before an
 ROOT = Path(__file__).resolve().parents[1]
 GRASPXL_EXAMPLE = ROOT.parent / "shared" / "fixtures" / "graspxl_example"
 MENAGERIE = ROOT.parent / "shared" / "fixtures" / "menagerie"
+SPLAT_TRANSFORM = "@playcanvas/splat-transform@2.7.1"
 
 
 @pytest.fixture(scope="session")
@@ -35,6 +38,17 @@ def open_hand():
     from pipeline.hand import load_hand
 
     return load_hand(None)
+
+
+@pytest.fixture(scope="session")
+def splat_transform(tmp_path_factory) -> Path:
+    """PlayCanvas splat-transform from npm (a tool 3DGS users convert with), installed for the tests."""
+    if shutil.which("npm") is None:
+        pytest.skip("npm is not installed: the splat-transform round trips need Node.js")
+    folder = tmp_path_factory.mktemp("npm")
+    subprocess.run(["npm", "install", "--silent", "--no-audit", "--no-fund", "--prefix", str(folder),
+                    SPLAT_TRANSFORM], check=True, timeout=300, capture_output=True)
+    return folder / "node_modules" / ".bin" / "splat-transform"
 
 
 @pytest.fixture(scope="module")

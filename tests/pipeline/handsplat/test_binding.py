@@ -1,6 +1,4 @@
-import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import plyfile
@@ -92,20 +90,6 @@ def test_without_its_checksum_a_hand_ply_of_another_asset_is_refused_by_its_geom
     _rewrite_without_comments(tmp_path / "hand.ply", tmp_path / "moved.ply", shift_x=1e-3)
     with pytest.raises(PlyError, match=r"moved\.ply: its Gaussians lie up to 1 mm from where their face binding"):
         from_splats(read_ply(tmp_path / "moved.ply"), open_hand, "moved.ply")
-
-
-SPLAT_TRANSFORM = "@playcanvas/splat-transform@2.7.1"
-
-
-@pytest.fixture(scope="module")
-def splat_transform(tmp_path_factory) -> Path:
-    """PlayCanvas splat-transform from npm (a tool 3DGS users convert with), installed for the test."""
-    if shutil.which("npm") is None:
-        pytest.skip("npm is not installed: the splat-transform round trip needs Node.js")
-    folder = tmp_path_factory.mktemp("npm")
-    subprocess.run(["npm", "install", "--silent", "--no-audit", "--no-fund", "--prefix", str(folder),
-                    SPLAT_TRANSFORM], check=True, timeout=300, capture_output=True)
-    return folder / "node_modules" / ".bin" / "splat-transform"
 
 
 def test_a_hand_ply_converted_by_splat_transform_loads_with_its_binding(open_hand, tmp_path, splat_transform):

@@ -1,9 +1,12 @@
+import subprocess
+
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from pipeline.splat.compressed import CHUNK
 from pipeline.splat.constants import SH_C0
-from pipeline.splat.ply import OPACITY_LOGIT_LIMIT, PlyError, read_ply
+from pipeline.splat.ply import OPACITY_LOGIT_LIMIT, PlyError, Splats, read_ply, write_ply
 
 CHUNK_PROPS = ([f"{m}_{a}" for m in ("min", "max") for a in "xyz"]
                + [f"{m}_scale_{a}" for m in ("min", "max") for a in "xyz"])
@@ -98,3 +101,28 @@ def test_chunks_without_colour_ranges_and_wrong_chunk_counts(tmp_path):
     _file(tmp_path / "bad.ply", np.concatenate([chunk, chunk]), packed, None, colour_ranges=False)
     with pytest.raises(PlyError, match="2 chunks for 1 Gaussians"):
         read_ply(tmp_path / "bad.ply")
+
+
+def test_a_compressed_ply_that_splat_transform_writes_reads_back_within_its_quantisation(tmp_path, splat_transform):
+    """SuperSplat's compressed layout as PlayCanvas's own tool writes it (it reorders the Gaussians in space)."""
+    rng, n = np.random.default_rng(0), 1000
+    quats = rng.normal(size=(n, 4))
+    quats /= np.linalg.norm(quats, axis=1, keepdims=True)
+    sh = np.concatenate([rng.uniform(-1, 1, (n, 1, 3)), 0.1 * rng.normal(size=(n, 8, 3))], 1)
+    splats = Splats(means=rng.uniform(-0.1, 0.1, (n, 3)), quats=quats, log_scales=rng.uniform(-6, -3, (n, 3)),
+                    opacity_logits=rng.uniform(-3, 3, n), sh=sh, normals=None)
+    write_ply(splats, tmp_path / "in.ply")
+    subprocess.run([str(splat_transform), "-w", str(tmp_path / "in.ply"), str(tmp_path / "out.compressed.ply")],
+                   check=True, timeout=120, capture_output=True)
+    back = read_ply(tmp_path / "out.compressed.ply")
+    distance, match = cKDTree(splats.means).query(back.means)
+    assert len(back.means) == n and sorted(match) == list(range(n))
+    assert distance.max() < 0.2 / 2047 * np.sqrt(3)  # 11-10-11 bits over a chunk's extent, at most the cloud's
+    np.testing.assert_allclose(back.log_scales, splats.log_scales[match], atol=3 / 1023)
+    alignment = np.abs(np.sum(back.quats * splats.quats[match], 1))  # q and -q are one rotation
+    assert alignment.min() > 0.999
+    colour = lambda s: SH_C0 * s[:, 0] + 0.5  # noqa: E731
+    np.testing.assert_allclose(colour(back.sh), colour(splats.sh[match]), atol=1 / 255)
+    opacity = lambda logits: 1 / (1 + np.exp(-logits))  # noqa: E731
+    np.testing.assert_allclose(opacity(back.opacity_logits), opacity(splats.opacity_logits[match]), atol=1 / 255)
+    np.testing.assert_allclose(back.sh[:, 1:], splats.sh[match, 1:], atol=0.02)
