@@ -253,7 +253,7 @@ TRIALS = _schema("trials", "One row per simulated grasp trial (MuJoCo): a hand m
     _f("method", pa.string(), "model | mean | retrieval | ground_truth"),
     _f("seed", pa.int32(), "training seed of the model's prediction; the first seed for the baselines, -1 for "
        "ground truth"),
-    _f("hand", pa.string(), "mano_capsule | softhand | shadow | allegro (MuJoCo Menagerie's, retargeted)"),
+    _f("hand", pa.string(), "the trial hand: a name of pipeline.sim.hands.HANDS (Menagerie's hands retargeted)"),
     _f("grasp_id", pa.string(), "sequence_id of the grasp"),
     _f("object_id", pa.string(), "object grasped"),
     _f("split", pa.string(), "train | val | test | zeroshot"),
