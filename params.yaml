@@ -6,7 +6,7 @@ shards:                         # render and fit_objects run as a DVC foreach ov
   ids: [0]                      # 0 .. count-1, one DVC stage each; objects split by a stable hash of their id
   dir: data/shards              # <stage>/shard-<k>/ holds each shard's files; out_dir gets the merged tables
 # One group per stage. Override with `dvc exp run -S ingest.ycb_root=/data/ycb` or
-# `python -m stages.ingest ingest.ycb_root=/data/ycb`. See README for every key.
+# `python -m stages.ingest ingest.ycb_root=/data/ycb`; `python -m stages.<name> --help` lists every key.
 inputs:                         # fingerprints of the real inputs below (params or env variables), DVC outside
   out_file: data/inputs.json    # what DVC compares: a changed dataset or MANO file reruns the stages it feeds
 hand:
@@ -64,8 +64,7 @@ fit_objects:
   out_dir: data/splats          # objects/<id>.ply, splats.parquet, rejects.parquet, side_by_side/<id>.png
   gaussians: 8000               # initial Gaussians per object, on the mesh surface (densification adds more)
   sh_degree: 2                  # colour SH degree, 0-3
-  iterations: 400               # optimiser steps per object, one random training view each (lowest held-out
-                                # PSNR 30.0 dB at 400 here, 30.6 at 600)
+  iterations: 400               # optimiser steps per object, one random training view each
   backend: auto                 # rasteriser: auto (gsplat on CUDA, else the C++ CPU kernel) | cpu | gsplat | reference
   seed: 0
   only: []                      # object ids to fit; empty fits all
@@ -80,7 +79,7 @@ fit_hand:
   out_dir: data/hand_splat      # hand.ply, hand_fit.parquet, grasp_check.parquet, side_by_side.png, grasp_check.png
   per_face: 2                   # Gaussians per mesh face at the start (densification adds more, keeping the face)
   sh_degree: 1
-  iterations: 400               # the held-out pose: 32.1 dB at 400 steps, 32.8 at 600 (bar 28)
+  iterations: 400               # optimiser steps, one random training view each
   backend: auto                 # auto | cpu | gsplat | reference
   seed: 0
 collision:
@@ -122,9 +121,9 @@ train:
   head_width: 128               # the head's transformer width (its MLP twice that); widen at the paper's scale
   head_layers: 2                # the head's encoder and decoder layers (each)
   photometric_warmup: 0         # epochs of the MANO loss alone before the schedule starts (the paper's 0; chosen
-                                # on validation, README "Choices")
-  epochs: 9                     # the kept epoch is the one with the lowest validation MJE (6-8 in 12-epoch runs;
-                                # 9 gives the same validation MJE, README "Choices")
+                                # on validation, docs/design/regressor.md)
+  epochs: 9                     # the kept epoch is the one with the lowest validation MJE (chosen on validation,
+                                # docs/design/regressor.md)
   batch_size: 16                # images per step
   lr: 0.001                     # the head's MLP and a trainable CNN (the paper: 1e-5 for its DINOv2)
   attention_lr: 0.0001          # the head's transformer, queries, projection, heatmap sharpness (1e-3 collapses it)

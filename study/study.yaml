@@ -1,5 +1,5 @@
 # The study's changes to ../params.yaml (every other value is the default's). `python -m tools.study` writes
-# params.yaml and dvc.yaml here from this file; `bash setup.sh study` runs them (see ../README.md, "The study").
+# params.yaml and dvc.yaml here from this file; `bash setup.sh study` runs them (see ../docs/design/study.md).
 synthesize:
   num_objects: 110              # eleven of each of the ten families: about 100 keep five or more grasps
   families: [box, cylinder, bottle, mug, sphere, torus, pot, bowl, spray, roundbox]

@@ -1,4 +1,5 @@
-"""Every benchmark README lists runs at small sizes and prints its comparison (timings are not checked)."""
+"""Every benchmark docs/performance.md lists runs at small sizes and prints its comparison (timings are not
+checked)."""
 
 import re
 import subprocess
@@ -26,8 +27,8 @@ ON_THE_TINY_RUN = {"bench_trials", "bench_robot_trials"}  # read a run's tables:
 
 
 def listed() -> list[str]:
-    """The benchmark modules README's benchmark block runs."""
-    block = next(b for b in blocks() if b.document == "README.md" and "benchmarks.bench_" in b.code)
+    """The benchmark modules docs/performance.md's benchmark block runs."""
+    block = next(b for b in blocks() if b.document == "docs/performance.md" and "benchmarks.bench_" in b.code)
     return re.findall(r"python -m benchmarks\.(\w+)", block.code)
 
 

@@ -1,4 +1,7 @@
-"""The README's DuckDB and pandas examples run against real tables."""
+"""docs/browse.md's DuckDB and pandas examples on the ingest tables, and the hand model page's layer example, run
+against real tables (the GraspXL example)."""
+
+import re
 
 import duckdb
 import pandas as pd
@@ -7,6 +10,9 @@ import pytest
 from pipeline.core import tables
 from pipeline.steps.ingest import ingest
 from tests.test_docs import blocks
+
+TABLES = {"data/tables/objects.parquet", "data/tables/sequences.parquet", "data/tables/grasps.parquet",
+          "data/tables/rejects.parquet", "data/predictions/full.parquet", "data/trials/trials.parquet"}
 
 
 @pytest.fixture(scope="module")
@@ -22,27 +28,30 @@ def table_dir(tmp_path_factory, graspxl_example, open_hand):
     return root
 
 
-def _readme_blocks(lang: str) -> list[str]:
-    return [b.code for b in blocks() if b.document == "README.md" and b.lang == lang]
+def _blocks(document: str, lang: str) -> list[str]:
+    """The document's blocks of lang that read only the tables this module's fixture writes."""
+    mine = [b.code for b in blocks() if b.document == document and b.lang == lang]
+    return [code for code in mine if "HandLayer(" in code or (paths := re.findall(r"data/[^'\"\s]+", code))
+            and set(paths) <= TABLES]
 
 
-def test_readme_duckdb_queries_run(table_dir, monkeypatch):
+def test_the_duckdb_queries_run(table_dir, monkeypatch):
     monkeypatch.chdir(table_dir)
-    blocks = _readme_blocks("sql")
-    assert blocks
-    first = duckdb.sql(blocks[0]).df()
+    queries = _blocks("docs/browse.md", "sql")
+    assert len(queries) == 5
+    first = duckdb.sql(queries[0]).df()
     assert len(first) == 6 and first["grasps"].sum() == 28
-    for block in blocks[1:]:
-        duckdb.sql(block).fetchall()
+    for query in queries[1:]:
+        duckdb.sql(query).fetchall()
 
 
-def test_readme_python_examples_run(table_dir, monkeypatch):
+def test_the_python_examples_run(table_dir, monkeypatch):
     monkeypatch.chdir(table_dir)
-    scopes = []
-    for code in _readme_blocks("python"):
-        scopes.append({"pd": pd})
-        exec(code, scopes[-1])
-    assert len(scopes) == 2
-    assert scopes[0]["out"].vertices.shape == (2, 778, 3)
-    assert len(scopes[1]["grasps"]) == 28
-
+    layer, *tables_ = _blocks("docs/design/hand-model.md", "python") + _blocks("docs/browse.md", "python")
+    scope = {"pd": pd}
+    exec(layer, scope)
+    assert scope["out"].vertices.shape == (2, 778, 3)
+    assert len(tables_) == 1
+    scope = {"pd": pd}
+    exec(tables_[0], scope)
+    assert len(scope["grasps"]) == 28

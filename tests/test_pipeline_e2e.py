@@ -180,7 +180,7 @@ def test_documented_commands_run_on_the_outputs(tiny):
     viewer = next(b for b in blocks() if "mujoco.viewer" in b.code)
     scene = Path(re.search(r"--mjcf=(\S+)", _tiny_grasp(viewer.code, grasp)).group(1))
     assert scene.stat().st_mtime >= start and mujoco.MjModel.from_xml_path(str(scene)).nbody > 2
-    trials = _run([sys.executable, "-m", "benchmarks.bench_trials", "--frictions", "1.0"], root)  # README's list
+    trials = _run([sys.executable, "-m", "benchmarks.bench_trials", "--frictions", "1.0"], root)  # as listed in docs
     assert "with early exit" in trials, trials
     if MENAGERIE.is_dir():
         robots = _run([sys.executable, "-m", "benchmarks.bench_robot_trials", "--menagerie", str(MENAGERIE)], root)

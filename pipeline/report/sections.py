@@ -183,7 +183,7 @@ def learning_curve_section(table1: dict) -> str:
     curves = (table1 or {}).get("learning_curves", {})
     if not curves:
         return ("<p>No learning curve: every variant trains on all training objects (the study's configuration "
-                "adds variants on nested subsets; README, \"The study\").</p>")
+                "adds variants on nested subsets; docs/design/study.md).</p>")
     charts_ = [charts.curve_chart(curve_rows(curves, m), "objects", "estimate", "low", "high", "series",
                                   f"test {label} against training objects (95% intervals)",
                                   ("training objects (log scale)", f"test {label}"))
@@ -300,7 +300,7 @@ def study_section(study: dict) -> str:
     beside this run's; a note when none is published."""
     if not study:
         return ("<p>No study results are published here (`bash setup.sh study` runs the study and publishes its "
-                "Table I to <code>study/published/table1.json</code>; README, \"The study\").</p>")
+                "Table I to <code>study/published/table1.json</code>; docs/design/study.md).</p>")
     reference, sim = study.get("reference", ""), study.get("simulation", {})
     rows = []
     for variant, errors in sorted(study.get("variants", {}).items()):
@@ -314,6 +314,6 @@ def study_section(study: dict) -> str:
     head = ["method", "MJE (cm)", "RRE (deg)", "translation (cm)"] + [
         f"{TRIAL_HANDS[hand].label}: {rule} rule %" for hand in HANDS for rule in ("contact", "hold")]
     return (f"<p class=\"note\">The study's results as committed (<code>study/published/table1.json</code>): "
-            f"a larger configuration of the same pipeline (README, \"The study\"), not this run.</p>"
+            f"a larger configuration of the same pipeline (docs/design/study.md), not this run.</p>"
             f"{table(head, rows)}" + comparisons_section(study) + "<h3>The study's learning curve</h3>"
             + learning_curve_section(study))

@@ -36,7 +36,7 @@ class RobotHand:
     fingers: dict  # body-name prefix -> finger, for the trial's finger count
     locked: tuple = ()  # joints retargeting keeps at 0 (Shadow's wrist)
     hidden: tuple = ()  # bodies whose geoms do not collide (Shadow's forearm, behind MANO's wrist)
-    # chosen on the embedded default's train and val grasps (README, "Robot hands"):
+    # chosen on the embedded default's train and val grasps (docs/design/robot-hands.md):
     actuator_gain: float = 1.0  # scale of Menagerie's kp and force range in trials
     link_weight: float = 0.0  # retargeting weight of the link targets (0: fingertips and palm only)
 

@@ -16,7 +16,7 @@ HAND_GROUP, OBJECT_GROUP = 1, 2  # contype / conaffinity bits: hand geoms touch 
 
 @dataclass(frozen=True)
 class Physics:
-    """Solver and contact parameters of every trial (defaults documented in the README)."""
+    """Solver and contact parameters of every trial (params.yaml's simulate section documents each)."""
 
     timestep: float = 0.004  # s (DexGraspBench's)
     solver: str = "newton"  # newton | cg | pgs

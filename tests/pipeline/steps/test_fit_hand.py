@@ -37,4 +37,4 @@ def test_grasp_views_are_re_rendered_from_the_models(rendered, open_hand):
     check, pairs = grasp_check(open_hand, hand, t.grasps, views, splats, root)
     grasp_views = [r for r in views.to_pylist() if r["kind"] == "grasp"]
     assert check.num_rows == len(grasp_views) > 0 and pairs
-    assert min(check.column("psnr").to_pylist()) > 17  # tiny fits at 32 px; the embedded default is in README
+    assert min(check.column("psnr").to_pylist()) > 17  # tiny fits at 32 px (the default's: docs)
