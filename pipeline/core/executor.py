@@ -27,7 +27,8 @@ from pipeline.core.progress import Progress, configure_logging
 
 _SINGLE_THREAD = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 _PR_SET_PDEATHSIG = 1  # prctl option: the signal a process gets when its parent dies
-_CONTEXTS: dict[str, Any] = {}  # in a worker process: each map's context (None: the map has none), by map token
+_CONTEXTS: dict[str, Any] = {}  # in a worker process: each map's context, by the map's token
+_NO_CONTEXT = object()  # what _CONTEXTS holds for a map without one
 
 
 @dataclass(frozen=True)
@@ -66,13 +67,13 @@ def _start_worker(token: str, context: Callable[[], Any] | None, parent: int = 0
     _die_with_parent(parent)
     os.environ.update(_SINGLE_THREAD)
     configure_logging(level)  # a worker's log lines reach the parent's stderr, as the parent's do
-    _CONTEXTS[token] = context() if context is not None else None
+    _CONTEXTS[token] = context() if context is not None else _NO_CONTEXT
 
 
 def _apply(fn: Callable, token: str, item: Any) -> Any:
     """fn on item in a worker process: fn(item), or fn(context, item) where the map has a context."""
     context = _CONTEXTS[token]
-    return fn(item) if context is None else fn(context, item)
+    return fn(item) if context is _NO_CONTEXT else fn(context, item)
 
 
 def map_ordered(fn: Callable[..., Any], items: Iterable[Any], workers: int = 1,

@@ -3,6 +3,7 @@ import signal
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import pytest
@@ -19,6 +20,36 @@ def _square(x: int) -> int:
 def test_results_keep_the_items_order_in_process_and_in_worker_processes():
     assert executor.map_ordered(_square, range(5)) == [0, 1, 4, 9, 16]
     assert executor.map_ordered(_square, range(5), workers=2) == [0, 1, 4, 9, 16]
+
+
+class Counter:
+    """A worker context that counts the items of its process and notes when it is closed."""
+
+    closed: list[str] = []
+
+    def __init__(self, tag: str) -> None:
+        self.tag, self.seen = tag, 0
+
+    def close(self) -> None:
+        Counter.closed.append(self.tag)
+
+
+def _count(counter: Counter, item: int) -> tuple[int, int, int]:
+    counter.seen += 1
+    return os.getpid(), id(counter), counter.seen
+
+
+def test_each_process_builds_the_context_once_and_an_in_process_run_closes_it():
+    rows = executor.map_ordered(_count, range(8), workers=2, context=partial(Counter, "workers"))
+    contexts: dict[int, set[int]] = {}
+    for pid, context, _ in rows:
+        contexts.setdefault(pid, set()).add(context)
+    assert os.getpid() not in contexts and all(len(c) == 1 for c in contexts.values())
+    assert sorted(seen for _, _, seen in rows) == sorted(k for pid in contexts for k in
+                                                         range(1, 1 + sum(r[0] == pid for r in rows)))
+    Counter.closed.clear()
+    rows = executor.map_ordered(_count, range(3), context=partial(Counter, "here"))
+    assert [seen for _, _, seen in rows] == [1, 2, 3] and Counter.closed == ["here"]
 
 
 def test_costliest_items_start_first_and_results_keep_the_items_order(tmp_path):
