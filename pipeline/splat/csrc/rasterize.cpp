@@ -6,8 +6,10 @@
 // tile's list with alpha = min(0.999, o exp(-sigma)), skip alpha < 1/255 and stop before the
 // transmittance would reach 1e-4. The backward pass walks each pixel's list back to front,
 // recovering the transmittance by division as gsplat does. Both passes take a tile row's 16 pixels
-// together (struct Row) with each pixel's arithmetic unchanged. Gradients are written per tile and
-// Gaussian (no races, deterministic) and summed per Gaussian afterwards.
+// together (struct Row) with each pixel's arithmetic unchanged, and evaluate a Gaussian only at the
+// rows and pixels its alpha can reach 1/255 in (culled from its conic, conservatively, so the skipped
+// pairs are exactly those the loop would skip). Gradients are written per tile and Gaussian (no races,
+// deterministic) and summed per Gaussian afterwards.
 #include <ATen/Dispatch.h>
 #include <ATen/Parallel.h>
 #include <ATen/core/Tensor.h>
@@ -81,9 +83,32 @@ std::tuple<at::Tensor, at::Tensor> bin(const at::Tensor& means2d, const at::Tens
   return {offsets, ids};
 }
 
-// One tile's Gaussians gathered contiguously: x, y, conic a, b, c, opacity, the largest sigma whose
-// alpha can reach 1/255 (ln(255 o), padded so rounding never skips a kept pair), then D features.
-constexpr int64_t HEAD = 7;
+// One tile's Gaussians gathered contiguously: x, y, conic a, b, c, opacity, the largest sigma whose alpha can
+// reach 1/255 (ln(255 o), padded so rounding never skips a kept pair), then the culling terms (below), then D
+// features.
+constexpr int64_t HEAD = 10;
+
+// Where a Gaussian can reach: sigma = a dx^2 / 2 + b dx dy + c dy^2 / 2 stays under the threshold s inside an
+// ellipse, whose rows span |dy| <= sqrt(2 s a / det) and whose row at dy spans dx in -b dy / a +- sqrt(2 s a - det
+// dy^2) / a (det = a c - b^2). The bounds use s widened by CULL_SLACK and CULL_PAD and are then widened by
+// CULL_MARGIN pixels, so every pixel left out has a sigma that the compositing loop, in its own precision, also
+// finds above the threshold: culling only skips pairs that loop would skip, and the images and gradients stay the
+// same to the bit. A nearly degenerate conic (det tiny against a c, where that rounding argument fails) or a
+// non-finite one is not culled.
+constexpr double CULL_SLACK = 2e-3, CULL_PAD = 1e-3, CULL_MARGIN = 0.02, CULL_MIN_DET = 1e-6;
+
+// The culling terms of one Gaussian: [half row span, 2 s' a, det], or an infinite span when it is not culled.
+template <typename T>
+void cull_terms(T* b) {
+  const double a = b[2], bb = b[3], c = b[4], s = b[6] * (1 + CULL_SLACK) + CULL_PAD, det = a * c - bb * bb;
+  const bool finite = std::isfinite(b[0]) && std::isfinite(b[1]) && std::isfinite(a) && std::isfinite(bb) &&
+                      std::isfinite(c) && std::isfinite(s);
+  const bool cull = finite && a > 0 && det > CULL_MIN_DET * a * c && s > 0;
+  b[7] = cull ? T(std::sqrt(2 * s * a / det) + CULL_MARGIN) : T(INFINITY);
+  b[8] = cull ? T(2 * s * a) : T(0);
+  b[9] = cull ? T(det) : T(0);
+}
+
 template <typename T>
 std::vector<T> gather_tile(const T* m, const T* con, const T* col, const T* op, const int32_t* ids, int64_t count,
                            int64_t D) {
@@ -96,28 +121,54 @@ std::vector<T> gather_tile(const T* m, const T* con, const T* col, const T* op, 
     b[2] = con[3 * n], b[3] = con[3 * n + 1], b[4] = con[3 * n + 2];
     b[5] = op[n];
     b[6] = std::log(op[n] / T(ALPHA_MIN)) + T(1e-3);
+    cull_terms(b);
     for (int64_t d = 0; d < D; ++d) b[HEAD + d] = col[D * n + d];
   }
   return buf;
 }
 
-// One tile row's pixels, composited or walked back together: each Gaussian's sigma at every pixel of the row
-// first (branch-free, so the compiler vectorises it), then the per-pixel work of those it reaches, pixel by pixel.
-// Every pixel sees the same operations in the same order as alone, so the results are the same to the bit.
+// Counts of (pixel, Gaussian) pairs, when asked for: those the loop visits (each of a tile row's lanes, for every
+// Gaussian of the tile's list until the row's pixels are all opaque), those whose sigma it evaluates (the lanes
+// culling leaves) and those it composites.
+struct Pairs {
+  int64_t visited = 0, evaluated = 0, composited = 0;
+};
+
+// One tile row's pixels, composited or walked back together: each Gaussian's sigma at the row's pixels it can reach
+// first (branch-free over that span, so the compiler vectorises it), then the per-pixel work of those it reaches,
+// pixel by pixel. Every pixel sees the same operations in the same order as alone, so the results are the same to
+// the bit.
 template <typename T>
 struct Row {
   T px[TILE], dx[TILE], sigma[TILE];
   int32_t hit[TILE];
+  int64_t x0, lo = 0, hi = 0;  // the lanes [lo, hi) the last reach evaluated
 
-  Row(int64_t x0) {
+  Row(int64_t x0_) : x0(x0_) {
     for (int64_t l = 0; l < TILE; ++l) px[l] = (x0 + l) + T(0.5);
   }
 
-  // sigma of Gaussian b at each pixel of row py; hit: reachable (alpha can pass 1/255) where open; true if any.
-  bool reach(const T* b, T py, const int32_t* open) {
+  // The lanes of [0, lanes) whose pixel centres can lie in Gaussian b's ellipse at row py; false when none can.
+  bool span(const T* b, T py, int64_t lanes) {
+    const double dy = double(py) - b[1];
+    lo = 0, hi = 0;
+    if (std::abs(dy) > b[7]) return false;
+    hi = lanes;
+    if (b[7] == INFINITY) return true;
+    const double q = b[8] - b[9] * dy * dy;
+    const double half = (q > 0 ? std::sqrt(q) : 0.0) / b[2] + CULL_MARGIN, centre = b[0] - b[3] * dy / b[2];
+    lo = std::max<int64_t>(0, (int64_t)std::ceil(centre - half - 0.5 - x0));
+    hi = std::min<int64_t>(lanes, (int64_t)std::floor(centre + half - 0.5 - x0) + 1);
+    return lo < hi;
+  }
+
+  // sigma of Gaussian b at the pixels [lo, hi) of row py; hit: reachable (alpha can pass 1/255) where open; true if
+  // any. Lanes outside [lo, hi) are not touched: the callers walk [lo, hi) only.
+  bool reach(const T* b, T py, const int32_t* open, int64_t lanes) {
+    if (!span(b, py, lanes)) return false;
     const T dy = py - b[1], yy = b[4] * dy * dy;
     int32_t any = 0;
-    for (int64_t l = 0; l < TILE; ++l) {
+    for (int64_t l = lo; l < hi; ++l) {
       dx[l] = px[l] - b[0];
       sigma[l] = T(0.5) * (b[2] * dx[l] * dx[l] + yy) + b[3] * dx[l] * dy;
       hit[l] = open[l] & !(sigma[l] < 0) & !(sigma[l] > b[6]);
@@ -127,10 +178,12 @@ struct Row {
   }
 };
 
+// Composites every tile; with counts, also tallies the pairs (on one thread, so the tally needs no lock).
 template <typename T>
 void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors,
                    const at::Tensor& opacities, const at::Tensor& offsets, const at::Tensor& ids, const Grid& g,
-                   int64_t width, int64_t height, at::Tensor& out, at::Tensor& alpha, at::Tensor& last) {
+                   int64_t width, int64_t height, at::Tensor& out, at::Tensor& alpha, at::Tensor& last,
+                   Pairs* counts = nullptr) {
   const int64_t N = means2d.size(1), D = colors.size(2), S = HEAD + D;
   const T* m = means2d.data_ptr<T>();
   const T* con = conics.data_ptr<T>();
@@ -141,8 +194,9 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
   T* o = out.data_ptr<T>();
   T* a = alpha.data_ptr<T>();
   int32_t* l = last.data_ptr<int32_t>();
-  at::parallel_for(0, g.cams * g.tiles(), 1, [&](int64_t i0, int64_t i1) {
+  at::parallel_for(0, g.cams * g.tiles(), counts ? g.cams * g.tiles() : 1, [&](int64_t i0, int64_t i1) {
     std::vector<T> acc(TILE * D);
+    Pairs* pairs = counts;
     for (int64_t i = i0; i < i1; ++i) {
       const int64_t c = i / g.tiles(), t = i % g.tiles();
       const int64_t x0 = (t % g.tiles_x) * TILE, y0 = (t / g.tiles_x) * TILE, lanes = std::min(TILE, width - x0);
@@ -158,8 +212,10 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
         int64_t alive = lanes;
         for (int64_t k = 0; k < count && alive > 0; ++k) {
           const T* b = buf.data() + k * S;
-          if (!row.reach(b, py, open)) continue;
-          for (int64_t j = 0; j < lanes; ++j) {
+          const bool reached = row.reach(b, py, open, lanes);
+          if (pairs) pairs->visited += TILE, pairs->evaluated += row.hi - row.lo;
+          if (!reached) continue;
+          for (int64_t j = row.lo; j < row.hi; ++j) {
             if (!row.hit[j]) continue;
             const T al = std::min(T(ALPHA_MAX), b[5] * std::exp(-row.sigma[j]));
             if (al < T(ALPHA_MIN)) continue;
@@ -171,6 +227,7 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
             for (int64_t d = 0; d < D; ++d) acc[j * D + d] += b[HEAD + d] * al * trans[j];
             trans[j] = next;
             last_k[j] = (int32_t)k;
+            if (pairs) ++pairs->composited;
           }
         }
         for (int64_t j = 0; j < lanes; ++j) {
@@ -207,9 +264,9 @@ void backward_tile(const std::vector<T>& buf, int64_t D, int64_t x0, int64_t y0,
     for (int64_t k = top; k >= 0; --k) {
       for (int64_t j = 0; j < lanes; ++j) open[j] = k <= last[p0 + j];
       const T* b = buf.data() + k * S;
-      if (!row.reach(b, py, open)) continue;
+      if (!row.reach(b, py, open, lanes)) continue;
       T* s = slots + k * G;
-      for (int64_t j = 0; j < lanes; ++j) {
+      for (int64_t j = row.lo; j < row.hi; ++j) {
         if (!row.hit[j]) continue;
         const int64_t p = p0 + j;
         const T dx = row.dx[j], dy = py - b[1];
@@ -273,6 +330,27 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize
   return {out, alpha, last, offsets, ids};
 }
 
+// The forward's pair counts [visited, evaluated, composited] (one thread; for benchmarks, not for training).
+at::Tensor rasterize_pairs(const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors,
+                           const at::Tensor& opacities, const at::Tensor& depths, const at::Tensor& radii, int64_t width,
+                           int64_t height) {
+  check_inputs(means2d, conics, colors, opacities);
+  const Grid g{means2d.size(0), (width + TILE - 1) / TILE, (height + TILE - 1) / TILE};
+  const auto opts = means2d.options();
+  at::Tensor out = at::zeros({g.cams, height, width, colors.size(2)}, opts);
+  at::Tensor alpha = at::zeros({g.cams, height, width}, opts);
+  at::Tensor last = at::empty({g.cams, height, width}, at::kInt);
+  Pairs counts;
+  AT_DISPATCH_FLOATING_TYPES(means2d.scalar_type(), "rasterize_pairs", [&] {
+    auto [offsets, ids] = bin<scalar_t>(means2d, radii.contiguous().to(means2d.scalar_type()), depths.contiguous(), g);
+    forward_tiles<scalar_t>(means2d, conics, colors, opacities, offsets, ids, g, width, height, out, alpha, last,
+                            &counts);
+  });
+  at::Tensor result = at::empty({3}, at::kLong);
+  result[0] = counts.visited, result[1] = counts.evaluated, result[2] = counts.composited;
+  return result;
+}
+
 std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_bwd(
     const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors, const at::Tensor& opacities,
     const at::Tensor& offsets, const at::Tensor& ids, const at::Tensor& alpha, const at::Tensor& last,
@@ -328,9 +406,12 @@ TORCH_LIBRARY(grasplat_splat, m) {
         "Tensor radii, int width, int height) -> (Tensor, Tensor, Tensor, Tensor, Tensor)");
   m.def("rasterize_bwd(Tensor means2d, Tensor conics, Tensor colors, Tensor opacities, Tensor offsets, "
         "Tensor ids, Tensor alpha, Tensor last, Tensor v_out, Tensor v_alpha) -> (Tensor, Tensor, Tensor, Tensor)");
+  m.def("rasterize_pairs(Tensor means2d, Tensor conics, Tensor colors, Tensor opacities, Tensor depths, "
+        "Tensor radii, int width, int height) -> Tensor");
 }
 
 TORCH_LIBRARY_IMPL(grasplat_splat, CPU, m) {
   m.impl("rasterize_fwd", &rasterize_fwd);
   m.impl("rasterize_bwd", &rasterize_bwd);
+  m.impl("rasterize_pairs", &rasterize_pairs);
 }

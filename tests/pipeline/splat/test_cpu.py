@@ -3,8 +3,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from pipeline.splat import brute, cpu
+from pipeline.splat import brute, cpu, reference
 from pipeline.splat.render import render
+from pipeline.splat.sh import sh_colors
 from tests.pipeline.splat.scenes import cameras, scene
 
 
@@ -101,6 +102,23 @@ def test_kernel_gradients_match_finite_differences():
         return out.rgb.sum(-1) + out.alpha[..., 0]
 
     assert torch.autograd.gradcheck(loss, params, eps=1e-6, atol=1e-5)
+
+
+def _pairs(params, views, Ks, width, height) -> list[int]:
+    means, quats, scales, logits, sh = (t.detach() for t in params)
+    means2d, conics, depths, valid = cpu.project(means, quats, scales, views, Ks, width, height)
+    opacity = torch.sigmoid(logits)
+    colors = torch.cat([sh_colors(sh, means, views), depths[..., None]], -1)
+    radii = reference.screen_radii(means2d, conics, opacity, valid, width, height)
+    return torch.ops.grasplat_splat.rasterize_pairs(
+        means2d.contiguous(), conics.contiguous(), colors.contiguous(), opacity.expand(len(views), -1).contiguous(),
+        depths.contiguous(), radii.to(means.dtype).contiguous(), width, height).tolist()
+
+
+def test_culling_evaluates_little_more_than_what_composites():
+    params, views, Ks = scene(2000, seed=3, dtype=torch.float32), *cameras(96, 80, torch.float32)
+    visited, evaluated, composited = _pairs(params, views, Ks, 96, 80)
+    assert visited > 4 * evaluated and composited <= evaluated <= 3 * composited, (visited, evaluated, composited)
 
 
 def test_unknown_backend_is_named():
