@@ -179,6 +179,46 @@ struct Row {
 };
 
 // Composites every tile; with counts, also tallies the pairs (on one thread, so the tally needs no lock).
+// The Gaussians of one tile that reach each of its rows, in list (depth) order: row r's are ids[off[r], off[r + 1]).
+// A Gaussian reaches a row where Row::span's first test passes (the same test, so the lists hold exactly the pairs
+// that test would let through).
+struct RowLists {
+  int64_t off[TILE + 1];
+  std::vector<int32_t> ids;
+};
+
+template <typename T>
+void row_lists(const std::vector<T>& buf, int64_t count, int64_t S, int64_t y0, int64_t rows, RowLists& out,
+               std::vector<std::pair<int32_t, int32_t>>& spans) {
+  spans.resize(count);
+  int64_t per_row[TILE] = {0};
+  for (int64_t k = 0; k < count; ++k) {
+    const T* b = buf.data() + k * S;
+    const double my = b[1], ry = b[7];
+    int64_t r0 = 0, r1 = rows;
+    if (std::isfinite(my) && std::isfinite(ry)) {  // rows outside [my - ry, my + ry], with one row to spare
+      r0 = std::clamp<int64_t>((int64_t)std::floor(my - ry - 0.5 - y0) - 1, 0, rows);
+      r1 = std::clamp<int64_t>((int64_t)std::ceil(my + ry - 0.5 - y0) + 2, 0, rows);
+    }
+    int32_t first = 0, end = 0;
+    for (int64_t r = r0; r < r1; ++r) {
+      const T py = (y0 + r) + T(0.5);
+      if (std::abs(double(py) - b[1]) > b[7]) continue;
+      if (end == 0) first = (int32_t)r;
+      end = (int32_t)r + 1;
+    }
+    spans[k] = {first, end};
+    for (int64_t r = first; r < end; ++r) ++per_row[r];
+  }
+  out.off[0] = 0;
+  for (int64_t r = 0; r < TILE; ++r) out.off[r + 1] = out.off[r] + per_row[r];
+  out.ids.resize(out.off[TILE]);
+  int64_t fill[TILE];
+  std::copy(out.off, out.off + TILE, fill);
+  for (int64_t k = 0; k < count; ++k)
+    for (int64_t r = spans[k].first; r < spans[k].second; ++r) out.ids[fill[r]++] = (int32_t)k;
+}
+
 template <typename T>
 void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors,
                    const at::Tensor& opacities, const at::Tensor& offsets, const at::Tensor& ids, const Grid& g,
@@ -196,6 +236,8 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
   int32_t* l = last.data_ptr<int32_t>();
   at::parallel_for(0, g.cams * g.tiles(), counts ? g.cams * g.tiles() : 1, [&](int64_t i0, int64_t i1) {
     std::vector<T> acc(TILE * D);
+    RowLists lists;
+    std::vector<std::pair<int32_t, int32_t>> spans;
     Pairs* pairs = counts;
     for (int64_t i = i0; i < i1; ++i) {
       const int64_t c = i / g.tiles(), t = i % g.tiles();
@@ -203,17 +245,20 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
       const int64_t start = off[i], count = off[i + 1] - off[i];
       auto buf = gather_tile<T>(m + c * N * 2, con + c * N * 3, col + c * N * D, op + c * N, id + start, count, D);
       Row<T> row(x0);
-      for (int64_t y = y0; y < std::min(height, y0 + TILE); ++y) {
+      const int64_t rows = std::min(TILE, height - y0);
+      row_lists(buf, count, S, y0, rows, lists, spans);
+      for (int64_t y = y0; y < y0 + rows; ++y) {
         const T py = y + T(0.5);
         T trans[TILE];
         int32_t open[TILE], last_k[TILE];
         for (int64_t j = 0; j < TILE; ++j) trans[j] = 1, open[j] = j < lanes, last_k[j] = -1;
         std::fill(acc.begin(), acc.end(), T(0));
-        int64_t alive = lanes;
-        for (int64_t k = 0; k < count && alive > 0; ++k) {
+        int64_t alive = lanes, stop = count;  // stop: the list position at which every pixel was opaque
+        for (int64_t e = lists.off[y - y0]; e < lists.off[y - y0 + 1] && alive > 0; ++e) {
+          const int64_t k = lists.ids[e];
           const T* b = buf.data() + k * S;
           const bool reached = row.reach(b, py, open, lanes);
-          if (pairs) pairs->visited += TILE, pairs->evaluated += row.hi - row.lo;
+          if (pairs) pairs->evaluated += row.hi - row.lo;
           if (!reached) continue;
           for (int64_t j = row.lo; j < row.hi; ++j) {
             if (!row.hit[j]) continue;
@@ -222,6 +267,7 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
             const T next = trans[j] * (1 - al);
             if (next <= T(T_MIN)) {
               open[j] = 0, --alive;
+              if (alive == 0) stop = k + 1;
               continue;
             }
             for (int64_t d = 0; d < D; ++d) acc[j * D + d] += b[HEAD + d] * al * trans[j];
@@ -230,6 +276,7 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
             if (pairs) ++pairs->composited;
           }
         }
+        if (pairs) pairs->visited += TILE * stop;
         for (int64_t j = 0; j < lanes; ++j) {
           const int64_t p = (c * height + y) * width + x0 + j;
           for (int64_t d = 0; d < D; ++d) o[p * D + d] = acc[j * D + d];
@@ -249,7 +296,11 @@ void backward_tile(const std::vector<T>& buf, int64_t D, int64_t x0, int64_t y0,
   const int64_t S = HEAD + D, G = 6 + D, lanes = std::min(TILE, width - x0);
   std::vector<T> behind(TILE * D);
   Row<T> row(x0);
-  for (int64_t y = y0; y < std::min(height, y0 + TILE); ++y) {
+  const int64_t rows = std::min(TILE, height - y0);
+  RowLists lists;
+  std::vector<std::pair<int32_t, int32_t>> spans;
+  row_lists(buf, (int64_t)buf.size() / S, S, y0, rows, lists, spans);
+  for (int64_t y = y0; y < y0 + rows; ++y) {
     const T py = y + T(0.5);
     const int64_t p0 = (c * height + y) * width + x0;
     T t_final[TILE], trans[TILE];
@@ -261,7 +312,9 @@ void backward_tile(const std::vector<T>& buf, int64_t D, int64_t x0, int64_t y0,
       open[j] = 0;
     }
     std::fill(behind.begin(), behind.end(), T(0));
-    for (int64_t k = top; k >= 0; --k) {
+    for (int64_t e = lists.off[y - y0 + 1] - 1; e >= lists.off[y - y0]; --e) {
+      const int64_t k = lists.ids[e];
+      if (k > top) continue;
       for (int64_t j = 0; j < lanes; ++j) open[j] = k <= last[p0 + j];
       const T* b = buf.data() + k * S;
       if (!row.reach(b, py, open, lanes)) continue;
