@@ -23,6 +23,8 @@ from pathlib import Path
 
 import yaml
 
+from benchmarks.rounds import load_line
+
 
 @dataclass(frozen=True)
 class Shape:
@@ -114,6 +116,7 @@ def main() -> None:
             for shape, root in projects.items():
                 times[shape].append(noop_seconds(root))
     base = statistics.median(times[next(iter(times))])
+    print(load_line(args.repeats))
     print(f"{'project':<26} {'stages':>6} {'median s':>8} {'min s':>6} {'vs baseline':>11}")
     for shape, seconds in times.items():
         median = statistics.median(seconds)

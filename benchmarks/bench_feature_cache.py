@@ -1,7 +1,8 @@
 """One training epoch of the head on a frozen DINOv2 backbone, with and without the feature cache.
 
 Baseline (same run): the backbone recomputed for every batch. With the cache the frozen ViT runs once
-per image; the ratios compare per-epoch time, without and with that one pass spread over `--epochs`.
+per image; the ratios compare per-epoch time (medians of `--epochs` alternating rounds, benchmarks.rounds),
+without and with that one pass spread over `--epochs`.
 The ViT-S/14 here has random weights (no checkpoint is downloaded); its cost is that of the real one.
 Run: `python -m benchmarks.bench_feature_cache [--images 32 --size 224 --epochs 10]`.
 """
@@ -9,10 +10,10 @@ Run: `python -m benchmarks.bench_feature_cache [--images 32 --size 224 --epochs 
 from __future__ import annotations
 
 import argparse
-import time
 
 import torch
 
+from benchmarks.rounds import load_line, medians
 from pipeline.model.backbone import FrozenViT
 from pipeline.model.head import HeadConfig
 from pipeline.model.regressor import GraspRegressor
@@ -41,23 +42,23 @@ def main() -> None:
     model = GraspRegressor(FrozenViT(vit), HeadConfig(), torch.zeros(3), torch.ones(3))
     optimizer = torch.optim.AdamW(model.head.parameters(), lr=1e-4)
     images = torch.rand(args.images, 3, args.size, args.size)
-    start = time.perf_counter()
-    for _ in range(args.epochs):
-        _epoch(model, images, False, optimizer, args.batch)
-    uncached = (time.perf_counter() - start) / args.epochs
-    start = time.perf_counter()
-    with torch.no_grad():
-        feats = torch.cat([model.backbone(images[i:i + args.batch]) for i in range(0, len(images), args.batch)])
-    feature_pass = time.perf_counter() - start
-    start = time.perf_counter()
-    for _ in range(args.epochs):
-        _epoch(model, feats, True, optimizer, args.batch)
-    cached = (time.perf_counter() - start) / args.epochs
+
+    def features() -> torch.Tensor:
+        with torch.no_grad():
+            return torch.cat([model.backbone(images[i:i + args.batch]) for i in range(0, len(images), args.batch)])
+
+    feats = features()
+    seconds = medians({"uncached": lambda: _epoch(model, images, False, optimizer, args.batch),
+                       "cached": lambda: _epoch(model, feats, True, optimizer, args.batch),
+                       "feature_pass": features}, args.epochs)
+    uncached, cached, feature_pass = seconds["uncached"], seconds["cached"], seconds["feature_pass"]
     amortised = cached + feature_pass / args.epochs
-    print(f"{args.images} images at {args.size} px, ViT-S/14 frozen, {args.epochs} epochs; one feature pass "
-          f"{feature_pass:.2f} s")
+    print(load_line(args.epochs))
+    print(f"{args.images} images at {args.size} px, ViT-S/14 frozen, epochs in rounds of {args.epochs}; one feature "
+          f"pass {feature_pass:.2f} s")
     print(f"per epoch: without cache {uncached:.2f} s; with cache {cached:.2f} s ({uncached / cached:.1f}x), "
-          f"{amortised:.2f} s counting the feature pass ({uncached / amortised:.1f}x)")
+          f"{amortised:.2f} s counting the feature pass over {args.epochs} epochs ({uncached / amortised:.1f}x)")
+
 
 if __name__ == "__main__":
     main()

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import argparse
 import functools
-import time
 
 import torch
 
+from benchmarks.rounds import load_line, medians
 from pipeline.hand import HandLayer, load_hand
 
 
@@ -27,31 +27,22 @@ def _loop(layer: HandLayer, rot: torch.Tensor, pose: torch.Tensor, betas: torch.
         _step(layer, rot[i:i + 1], pose[i:i + 1], betas[i:i + 1])
 
 
-def _best_ms(fn, repeats: int) -> float:
-    fn()  # warm-up
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return 1000 * min(times)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--model", default="", help="MANO_RIGHT.pkl; the open hand asset when empty")
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     layer = HandLayer(load_hand(args.model or None))
-    print(f"hand: {layer.asset_name}, torch {torch.__version__}, threads {torch.get_num_threads()}")
+    print(f"hand: {layer.asset_name}, torch {torch.__version__}, threads {torch.get_num_threads()}; "
+          f"{load_line(args.repeats)}")
     print(f"{'batch':>6} {'batched ms/sample':>18} {'loop ms/sample':>15} {'speed-up':>9}")
     for batch in (1, 64, 1024):
         g = torch.Generator().manual_seed(batch)
         rot, pose, betas = (torch.randn(batch, n, generator=g) * s for n, s in ((3, 1.0), (45, 0.3), (10, 1.0)))
-        batched = _best_ms(functools.partial(_step, layer, rot, pose, betas), args.repeats) / batch
         samples = range(min(batch, 64))
-        loop = _best_ms(functools.partial(_loop, layer, rot, pose, betas, samples), max(1, args.repeats // 2))
-        loop /= len(samples)
+        seconds = medians({"batched": functools.partial(_step, layer, rot, pose, betas),
+                           "loop": functools.partial(_loop, layer, rot, pose, betas, samples)}, args.repeats)
+        batched, loop = 1000 * seconds["batched"] / batch, 1000 * seconds["loop"] / len(samples)
         print(f"{batch:>6} {batched:>18.3f} {loop:>15.3f} {loop / batched:>8.1f}x")
 
 

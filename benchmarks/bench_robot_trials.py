@@ -10,12 +10,13 @@ Run: `python -m benchmarks.bench_robot_trials --menagerie ../shared/fixtures/men
 from __future__ import annotations
 
 import argparse
-import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
 from benchmarks.bench_trials import object_groups, trial_cases
+from benchmarks.rounds import load_line, medians
 from pipeline.hand import load_hand
 from pipeline.sim.hands import ROBOTS
 from pipeline.sim.runner import TrialRunner
@@ -23,11 +24,9 @@ from pipeline.sim.scene import Physics
 from pipeline.sim.trial import Protocol
 
 
-def _run(runner: TrialRunner, cases: list, hand: str, recompile: bool) -> tuple[float, list]:
-    """Trials per second and the results of cases with hand; recompile: a new parts list (a new scene) each."""
-    start = time.perf_counter()
-    results = [runner.trial(g, list(parts) if recompile else parts, depth, hand) for g, parts, depth in cases]
-    return len(cases) / (time.perf_counter() - start), results
+def _run(runner: TrialRunner, cases: list, hand: str, recompile: bool) -> list:
+    """The results of cases with hand; recompile: a new parts list (a new scene) each."""
+    return [runner.trial(g, list(parts) if recompile else parts, depth, hand) for g, parts, depth in cases]
 
 
 def _by_object(cases: list) -> list:
@@ -43,14 +42,18 @@ def main() -> None:
     parser.add_argument("--collision", type=Path, default=Path("data/collision"))
     parser.add_argument("--menagerie", type=Path, required=True, help="a mujoco_menagerie copy")
     parser.add_argument("--hands", nargs="+", default=list(ROBOTS), choices=list(ROBOTS))
+    parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
     asset, cases = load_hand(None), trial_cases(args.tables, args.collision)
+    print(load_line(args.rounds))
     for kind, group in object_groups(cases, args.collision):
         group = _by_object(group)
         for hand in args.hands:
             runner = TrialRunner(asset, Physics(), Protocol(), menagerie_root=args.menagerie)
-            fast, results = _run(runner, group, hand, recompile=False)
-            slow, _ = _run(runner, group, hand, recompile=True)
+            seconds = medians({"fast": partial(_run, runner, group, hand, False),
+                               "slow": partial(_run, runner, group, hand, True)}, args.rounds)
+            fast, slow = len(group) / seconds["fast"], len(group) / seconds["slow"]
+            results = _run(runner, group, hand, recompile=False)
             contact = sum(r.contact_success for r in results) / len(results)
             hold = sum(r.hold_success for r in results) / len(results)
             residual = 1000 * float(np.median([r.retarget_residual_m for r in results]))
