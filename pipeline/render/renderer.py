@@ -93,16 +93,26 @@ class Renderer:
         self.scene.set_pose(self.camera, pose)
         self.scene.set_pose(self.light, pose)
         rgb, depth = self.renderer.render(self.scene)
+        return downsample(rgb[..., :3], depth.astype(np.float32), self._labels(depth), self.supersample)
+
+    def _labels(self, depth: np.ndarray) -> np.ndarray:
+        """Each sample's label [H s, W s] uint8: with one mesh in the scene, where the colour pass hit it (the same
+        pixels a segmentation pass covers); with both, from a segmentation pass."""
+        if len(self.nodes) == 1:
+            (label,) = self.nodes
+            return np.where(depth > 0, np.uint8(label), np.uint8(BACKGROUND))
         colors = {node: np.array([label, 0, 0], dtype=np.uint8) for label, node in self.nodes.items()}
         seg, _ = self.renderer.render(self.scene, flags=self.pyrender.RenderFlags.SEG, seg_node_map=colors)
-        return downsample(rgb[..., :3], depth.astype(np.float32), seg[..., 0].astype(np.uint8), self.supersample)
+        return seg[..., 0].astype(np.uint8)
 
     def close(self) -> None:
         self.renderer.delete()
 
 
 def downsample(rgb: np.ndarray, depth: np.ndarray, labels: np.ndarray, s: int) -> Frame:
-    """A Frame from s x s samples per pixel: mean colour, majority label, nearest depth of that label.
+    """A Frame from s x s samples per pixel: mean colour (rounded half to even), majority label (ties to the later
+    of background, object, hand), nearest depth of that label. The samples are taken as s x s strided slices, in
+    integers where they can be: the same values as averaging each pixel's block in float32, at a fraction of the cost.
 
     rgb: np.ndarray,  # [H s, W s, 3] uint8
     depth: np.ndarray,  # [H s, W s] float32, 0 where nothing was hit
@@ -110,13 +120,17 @@ def downsample(rgb: np.ndarray, depth: np.ndarray, labels: np.ndarray, s: int) -
     """
     if s == 1:
         return Frame(rgb=np.ascontiguousarray(rgb), depth=depth, labels=np.ascontiguousarray(labels))
-    h, w = labels.shape[0] // s, labels.shape[1] // s
-    block = lambda a: a.reshape(h, s, w, s, *a.shape[2:]).swapaxes(1, 2).reshape(h, w, s * s, *a.shape[2:])  # noqa
-    mean_rgb = np.round(block(rgb.astype(np.float32)).mean(2)).astype(np.uint8)
-    samples = block(labels)
-    votes = np.stack([(samples == k).sum(-1) for k in (BACKGROUND, OBJECT, HAND)], -1) * 4 + np.arange(3)
+    h, w, n = labels.shape[0] // s, labels.shape[1] // s, s * s
+    offsets = [(i, j) for i in range(s) for j in range(s)]
+    sample = lambda a, i, j: a[i:h * s:s, j:w * s:s]  # noqa: E731  the (i, j)-th sample of every pixel
+    q, r = np.divmod(sum(sample(rgb, i, j).astype(np.uint32) for i, j in offsets), n)
+    mean_rgb = (q + (2 * r > n) + ((2 * r == n) & (q % 2 == 1))).astype(np.uint8)
+    samples = [sample(labels, i, j) for i, j in offsets]
+    votes = np.stack([sum((v == k).astype(np.int32) for v in samples) * 4 + rank
+                      for rank, k in enumerate((BACKGROUND, OBJECT, HAND))], -1)
     label = votes.argmax(-1).astype(np.uint8)
-    depths = np.where(samples == label[..., None], block(depth), np.inf)
-    near = depths.min(-1)
+    near = np.full((h, w), np.inf, np.float32)
+    for (i, j), v in zip(offsets, samples, strict=True):
+        near = np.where(v == label, np.minimum(near, sample(depth, i, j)), near)
     return Frame(rgb=mean_rgb, depth=np.where(np.isfinite(near) & (label > 0), near, 0).astype(np.float32),
                  labels=label)

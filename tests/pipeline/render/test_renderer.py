@@ -68,6 +68,36 @@ def test_supersampled_pixels_average_colour_and_vote_labels():
     assert frame.labels.tolist() == [[0, 2]] and np.allclose(frame.depth, [[0, 0.3]])
 
 
+def test_the_strided_downsample_equals_the_float_block_mean_and_its_votes():
+    from pipeline.render.renderer import downsample
+
+    rng = np.random.default_rng(0)
+    for s in (2, 3, 4):  # with 4 samples, a quarter of the means end in exactly .5
+        rgb = rng.integers(0, 256, (5 * s, 7 * s, 3), dtype=np.uint8)
+        labels = rng.integers(0, 3, (5 * s, 7 * s), dtype=np.uint8)
+        depth = rng.uniform(0.1, 1.0, labels.shape).astype(np.float32) * (labels > 0)
+        block = lambda a: a.reshape(5, s, 7, s, *a.shape[2:]).swapaxes(1, 2).reshape(5, 7, s * s, *a.shape[2:])  # noqa: E731,B023
+        votes = np.stack([(block(labels) == k).sum(-1) for k in range(3)], -1) * 4 + np.arange(3)
+        label = votes.argmax(-1)
+        near = np.where(block(labels) == label[..., None], block(depth), np.inf).min(-1)
+        frame = downsample(rgb, depth, labels, s)
+        np.testing.assert_array_equal(frame.rgb, np.round(block(rgb.astype(np.float32)).mean(2)).astype(np.uint8))
+        np.testing.assert_array_equal(frame.labels, label)
+        np.testing.assert_array_equal(frame.depth, np.where(label > 0, near, 0).astype(np.float32))
+
+
+def test_one_mesh_is_labelled_where_a_segmentation_pass_covers_it(renderer):
+    pr = renderer.pyrender
+    for label, mesh in ((OBJECT, _sphere()), (HAND, trimesh.creation.box((0.04, 0.06, 0.03)))):
+        renderer.set_mesh(label, object_mesh(mesh, np.array([0.6, 0.3, 0.2])))
+        for direction in fibonacci_directions(4, upper_only=False):
+            frame = renderer.render(look_at(direction * 0.25, np.zeros(3)))
+            colors = {node: np.array([label, 0, 0], np.uint8) for node in renderer.nodes.values()}
+            seg, _ = renderer.renderer.render(renderer.scene, flags=pr.RenderFlags.SEG, seg_node_map=colors)
+            np.testing.assert_array_equal(frame.labels, seg[..., 0])
+        renderer.set_mesh(label, None)
+
+
 def test_meshes_are_drawn_in_one_order_whatever_their_memory_addresses(renderer):
     box, ball = trimesh.creation.box((0.1, 0.1, 0.1)), trimesh.creation.icosphere(radius=0.05)
     orders = []
