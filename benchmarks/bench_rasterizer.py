@@ -1,11 +1,16 @@
-"""3DGS rasterisation on the CPU: the C++ kernel vs the pure-torch tiled reference, forward and backward.
+"""3DGS rasterisation on the CPU: the C++ kernel vs gsplat's own pure-torch rasteriser and the project's torch
+reference, forward and backward.
 
-Baseline (same run): pipeline.splat.reference, the pure-torch tiled rasteriser, on the same scene.
+Baselines (same run, same scene): the fixed peer, gsplat 1.5.3's autograd rasteriser as installed with CPU ports of
+its CUDA-only index kernels and nerfacc's scan (benchmarks.gsplat_peer), whose images and gradients are compared
+with the kernel's; and pipeline.splat.reference, the pure-torch tiled rasteriser (the tests' oracle).
 Scene: an object-sized shell of Gaussians (radius 8 cm, SH degree 3) seen from 35 cm with a 40 degree
-field of view, so the object fills the image as in the render stage's views. Each measurement runs
-in its own process, so peak memory (resident high-water mark above the process's state before the
-first render) belongs to one backend and one size alone.
-Run: `python -m benchmarks.bench_rasterizer` (about 3 minutes on 2 cores).
+field of view, so the object fills the image as in the render stage's views; every backend composites colour and
+depth. Each measurement runs in its own process, so peak memory (resident high-water mark above the process's
+state before the first render) belongs to one backend and one size alone; times are medians of rounds alternating
+the forward and the forward+backward after a warm-up (benchmarks.rounds). For the kernel it also counts the
+(pixel, Gaussian) pairs its compositing evaluates and composites, and times its compositing op's backward against
+its forward. Run: `python -m benchmarks.bench_rasterizer` (about 6 minutes on 2 cores).
 """
 
 from __future__ import annotations
@@ -16,14 +21,17 @@ import math
 import resource
 import subprocess
 import sys
-import time
 
 import numpy as np
 import torch
 
+from benchmarks import gsplat_peer
+from benchmarks.rounds import load_line, medians
 from pipeline.core.camera import look_at
 from pipeline.render.cameras import intrinsics
+from pipeline.splat import cpu, reference
 from pipeline.splat.render import render
+from pipeline.splat.sh import sh_colors
 
 COUNTS = (2_000, 10_000, 50_000)
 SIZES = (64, 128, 256)
@@ -49,29 +57,69 @@ def _rss_mb() -> float:
         return int(f.read().split()[1]) * resource.getpagesize() / 2**20
 
 
+def _features(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tensor, size: int,
+              backend: str) -> torch.Tensor:  # -> [1, H, W, 5] RGB, depth, alpha
+    """The scene's colour, expected depth and alpha by one backend."""
+    if backend == "peer":
+        return torch.cat(gsplat_peer.render(*params, view, K, size, size), -1)
+    out = render(*params, view, K, size, size, backend=backend)
+    return torch.cat([out.rgb, out.depth, out.alpha], -1)
+
+
 def measure(backend: str, count: int, size: int) -> dict:
     """Seconds per forward and per forward+backward, and peak memory in MB, in this process."""
     params, view, K = shell_scene(count, size)
     base = _rss_mb()
-    repeats = 2 if backend == "reference" and count * size > 10_000 * 128 else 5
+    rounds = 3 if backend != "cpu" and count * size > 10_000 * 128 else 5
 
     def forward():
-        return render(*params, view, K, size, size, backend=backend)
+        with torch.no_grad():
+            return _features(params, view, K, size, backend)
 
     def both():
-        out = forward()
-        (out.rgb.sum() + out.alpha.sum()).backward()
+        _features(params, view, K, size, backend).sum().backward()
 
-    both()  # warm-up (and, for the kernel, loading the cached build)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - base
-    timings = {}
-    for name, fn in (("forward", forward), ("forward_backward", both)):
-        start = time.perf_counter()
-        for _ in range(repeats):
-            with torch.set_grad_enabled(name != "forward"):
-                fn()
-        timings[name] = (time.perf_counter() - start) / repeats
-    return {**timings, "peak_mb": peak}
+    with gsplat_peer.cpu_ports():
+        both()  # before the peak is read: the kernel's cached build loaded, every buffer of one step allocated once
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - base
+        timings = medians({"forward": forward, "forward_backward": both}, rounds)
+        extra = {"cpu": composite_ops, "peer": against_kernel}.get(backend, lambda *_: {})(params, view, K, size)
+    return {**timings, "peak_mb": peak, **extra}
+
+
+def against_kernel(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tensor, size: int) -> dict:
+    """How far the peer's images (largest absolute difference in colour, alpha and alpha-weighted depth) and gradients
+    (largest relative L2 error over the parameters) are from the kernel's."""
+    images, grads = [], []
+    for backend in ("peer", "cpu"):
+        for p in params:
+            p.grad = None
+        image = _features(params, view, K, size, backend)
+        image.sum().backward()
+        rgb, depth, alpha = image.detach().split([3, 1, 1], -1)
+        images.append(torch.cat([rgb, depth * alpha, alpha], -1))
+        grads.append([p.grad for p in params])
+    error = max(float((a - b).norm() / b.norm()) for a, b in zip(*grads, strict=True))
+    return {"image_diff": float((images[0] - images[1]).abs().max()), "grad_error": error}
+
+
+def composite_ops(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tensor, size: int) -> dict:
+    """The kernel's compositing alone: its (pixel, Gaussian) pairs evaluated and composited, and the median seconds
+    of its forward and backward ops."""
+    means, quats, log_scales, logits, sh = (p.detach() for p in params)
+    means2d, conics, depths, valid = cpu.project(means, quats, log_scales, view, K, size, size)
+    opacity = torch.sigmoid(logits)
+    radii = reference.screen_radii(means2d, conics, opacity, valid, size, size).to(means.dtype).contiguous()
+    args = (means2d.contiguous(), conics.contiguous(),
+            torch.cat([sh_colors(sh, means, view), depths[..., None]], -1).contiguous(), opacity[None].contiguous())
+    ops = torch.ops.grasplat_splat
+    _, evaluated, composited = ops.rasterize_pairs(*args, depths.contiguous(), radii, size, size).tolist()
+    out, alpha, last, offsets, ids = ops.rasterize_fwd(*args, depths.contiguous(), radii, size, size)
+    grads = torch.ones_like(out), torch.ones_like(alpha)
+    seconds = medians({"fwd": lambda: ops.rasterize_fwd(*args, depths.contiguous(), radii, size, size),
+                       "bwd": lambda: ops.rasterize_bwd(*args, offsets, ids, alpha, last, *grads)})
+    return {"evaluated": evaluated, "composited": composited, "composite_fwd": seconds["fwd"],
+            "composite_bwd": seconds["bwd"]}
 
 
 def _in_subprocess(backend: str, count: int, size: int) -> dict:
@@ -80,17 +128,32 @@ def _in_subprocess(backend: str, count: int, size: int) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+COLUMNS = ("kernel fwd ms", "kernel f+b ms", "peer fwd ms", "peer f+b ms", "f+b vs peer", "fwd vs peer",
+           "ref f+b ms", "f+b vs ref", "kernel MB", "peer MB", "ref MB", "MB/peer", "pairs evaluated/composited",
+           "composite bwd/fwd", "peer image diff", "peer grad error")
+
+
+def row(ours: dict, peer: dict, ref: dict) -> list[str]:
+    """One case's cells, in the order of COLUMNS."""
+    fb = "forward_backward"
+    return [f"{ours['forward'] * 1e3:.1f}", f"{ours[fb] * 1e3:.1f}", f"{peer['forward'] * 1e3:.1f}",
+            f"{peer[fb] * 1e3:.1f}", f"{peer[fb] / ours[fb]:.1f}x", f"{peer['forward'] / ours['forward']:.1f}x",
+            f"{ref[fb] * 1e3:.1f}", f"{ref[fb] / ours[fb]:.1f}x", f"{ours['peak_mb']:.1f}", f"{peer['peak_mb']:.1f}",
+            f"{ref['peak_mb']:.1f}", f"{ours['peak_mb'] / max(peer['peak_mb'], 1e-9):.3f}",
+            f"{ours['evaluated'] / 1e6:.2f}M/{ours['composited'] / 1e6:.2f}M "
+            f"{ours['evaluated'] / max(ours['composited'], 1):.2f}x",
+            f"{ours['composite_bwd'] / ours['composite_fwd']:.2f}x", f"{peer['image_diff']:.1e}",
+            f"{peer['grad_error']:.1e}"]
+
+
 def main(counts: list[int], sizes: list[int]) -> None:
-    print(f"torch threads: {torch.get_num_threads()}")
-    print(f"{'gaussians':>9} {'px':>4} {'kernel fwd ms':>13} {'ref fwd ms':>10} {'kernel f+b ms':>13} "
-          f"{'ref f+b ms':>10} {'f+b speed-up':>12} {'kernel MB':>9} {'ref MB':>7} {'memory ratio':>12}")
+    print(f"torch threads: {torch.get_num_threads()}; {load_line()}")
+    print(f"{'gaussians':>9} {'px':>4} " + " ".join(COLUMNS))
     for count in counts:
         for size in sizes:
-            ours, ref = _in_subprocess("cpu", count, size), _in_subprocess("reference", count, size)
-            print(f"{count:>9} {size:>4} {ours['forward'] * 1e3:>13.1f} {ref['forward'] * 1e3:>10.1f} "
-                  f"{ours['forward_backward'] * 1e3:>13.1f} {ref['forward_backward'] * 1e3:>10.1f} "
-                  f"{ref['forward_backward'] / ours['forward_backward']:>11.1f}x {ours['peak_mb']:>9.1f} "
-                  f"{ref['peak_mb']:>7.1f} {ours['peak_mb'] / max(ref['peak_mb'], 1e-9):>12.3f}", flush=True)
+            cells = row(*(_in_subprocess(backend, count, size) for backend in ("cpu", "peer", "reference")))
+            print(f"{count:>9} {size:>4} " + " ".join(f"{c:>{len(h)}}" for c, h in zip(cells, COLUMNS, strict=True)),
+                  flush=True)
 
 
 if __name__ == "__main__":

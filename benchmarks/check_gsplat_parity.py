@@ -1,7 +1,7 @@
 """GPU parity check: gsplat's CUDA rasteriser vs the C++ CPU kernel on the same random scenes.
 
-Needs a CUDA machine with gsplat 1.5.3 installed (`pip install gsplat==1.5.3`; it compiles its CUDA
-code on first use). Renders each scene with backend "gsplat" on CUDA and "cpu" on the CPU, prints the
+Needs a CUDA machine with gsplat 1.5.3 (the set-up installs it; it compiles its CUDA code on first
+use). Renders each scene with backend "gsplat" on CUDA and "cpu" on the CPU, prints the
 largest image differences and the relative gradient differences per parameter, and exits 1 when
 they exceed the tolerances (images 1e-4, gradients 1e-3 relative: float32 on both sides, and CUDA's
 fast exp). Run: `python -m benchmarks.check_gsplat_parity`.
