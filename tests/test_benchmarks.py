@@ -17,6 +17,7 @@ SMALL = {  # the smallest arguments that still run every measured path of each b
     "bench_scan_synthesis": ["--attempts", "1", "--retries", "0", "--scan-like", "bottle_002", "--graspxl", "none"],
     "bench_render": ["--views", "4", "--size", "32"],
     "bench_rasterizer": ["--counts", "500", "--sizes", "32"],
+    "bench_photometric_views": ["--views", "2", "--size", "32", "--rounds", "1"],
     "bench_projection": ["--counts", "500", "--repeats", "2"],
     "bench_fit_objects": ["--objects", "1", "--iterations", "20", "--baseline-steps", "2"],
     "bench_feature_cache": ["--images", "4", "--size", "56", "--epochs", "1", "--batch", "2"],
