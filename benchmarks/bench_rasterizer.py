@@ -128,15 +128,16 @@ def _in_subprocess(backend: str, count: int, size: int) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-COLUMNS = ("kernel fwd ms", "kernel f+b ms", "peer fwd ms", "peer f+b ms", "f+b vs peer", "fwd vs peer",
-           "ref f+b ms", "f+b vs ref", "kernel MB", "peer MB", "ref MB", "MB/peer", "pairs evaluated/composited",
-           "composite bwd/fwd", "peer image diff", "peer grad error")
+COLUMNS = ("kernel fwd ms", "kernel f+b ms", "kernel bwd/fwd", "peer fwd ms", "peer f+b ms", "f+b vs peer",
+           "fwd vs peer", "ref f+b ms", "f+b vs ref", "kernel MB", "peer MB", "ref MB", "MB/peer",
+           "pairs evaluated/composited", "composite bwd/fwd", "peer image diff", "peer grad error")
 
 
 def row(ours: dict, peer: dict, ref: dict) -> list[str]:
     """One case's cells, in the order of COLUMNS."""
     fb = "forward_backward"
-    return [f"{ours['forward'] * 1e3:.1f}", f"{ours[fb] * 1e3:.1f}", f"{peer['forward'] * 1e3:.1f}",
+    return [f"{ours['forward'] * 1e3:.1f}", f"{ours[fb] * 1e3:.1f}", f"{ours[fb] / ours['forward'] - 1:.2f}x",
+            f"{peer['forward'] * 1e3:.1f}",
             f"{peer[fb] * 1e3:.1f}", f"{peer[fb] / ours[fb]:.1f}x", f"{peer['forward'] / ours['forward']:.1f}x",
             f"{ref[fb] * 1e3:.1f}", f"{ref[fb] / ours[fb]:.1f}x", f"{ours['peak_mb']:.1f}", f"{peer['peak_mb']:.1f}",
             f"{ref['peak_mb']:.1f}", f"{ours['peak_mb'] / max(peer['peak_mb'], 1e-9):.3f}",
