@@ -7,10 +7,11 @@ with the kernel's; and pipeline.splat.reference, the pure-torch tiled rasteriser
 Scene: an object-sized shell of Gaussians (radius 8 cm, SH degree 3) seen from 35 cm with a 40 degree
 field of view, so the object fills the image as in the render stage's views; every backend composites colour and
 depth. Each measurement runs in its own process, so peak memory (resident high-water mark above the process's
-state before the first render) belongs to one backend and one size alone; times are medians of rounds alternating
-the forward and the forward+backward after a warm-up (benchmarks.rounds). For the kernel it also counts the
-(pixel, Gaussian) pairs its compositing evaluates and composites, and times its compositing op's backward against
-its forward. Run: `python -m benchmarks.bench_rasterizer` (about 6 minutes on 2 cores).
+state before the first render, with every backend's code loaded) belongs to one backend and one size alone; times
+are medians of rounds alternating the forward and the forward+backward after a warm-up (benchmarks.rounds). For the
+kernel it also counts the (pixel, Gaussian) pairs its compositing evaluates and composites, and times its
+compositing op's backward against its forward. Run: `python -m benchmarks.bench_rasterizer` (about 6 minutes on 2
+cores).
 """
 
 from __future__ import annotations
@@ -69,7 +70,6 @@ def _features(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tensor, s
 def measure(backend: str, count: int, size: int) -> dict:
     """Seconds per forward and per forward+backward, and peak memory in MB, in this process."""
     params, view, K = shell_scene(count, size)
-    base = _rss_mb()
     rounds = 3 if backend != "cpu" and count * size > 10_000 * 128 else 5
 
     def forward():
@@ -79,8 +79,11 @@ def measure(backend: str, count: int, size: int) -> dict:
     def both():
         _features(params, view, K, size, backend).sum().backward()
 
-    with gsplat_peer.cpu_ports():
-        both()  # before the peak is read: the kernel's cached build loaded, every buffer of one step allocated once
+    with gsplat_peer.cpu_ports():  # imports gsplat and nerfacc
+        if backend == "cpu":
+            cpu.load_kernel()
+        base = _rss_mb()
+        both()
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - base
         timings = medians({"forward": forward, "forward_backward": both}, rounds)
         extra = {"cpu": composite_ops, "peer": against_kernel}.get(backend, lambda *_: {})(params, view, K, size)
@@ -114,10 +117,10 @@ def composite_ops(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tenso
             torch.cat([sh_colors(sh, means, view), depths[..., None]], -1).contiguous(), opacity[None].contiguous())
     ops = torch.ops.grasplat_splat
     _, evaluated, composited = ops.rasterize_pairs(*args, depths.contiguous(), radii, size, size).tolist()
-    out, alpha, last, offsets, ids = ops.rasterize_fwd(*args, depths.contiguous(), radii, size, size)
+    out, alpha, offsets, ids, *pairs = ops.rasterize_fwd(*args, depths.contiguous(), radii, size, size, True)
     grads = torch.ones_like(out), torch.ones_like(alpha)
-    seconds = medians({"fwd": lambda: ops.rasterize_fwd(*args, depths.contiguous(), radii, size, size),
-                       "bwd": lambda: ops.rasterize_bwd(*args, offsets, ids, alpha, last, *grads)})
+    seconds = medians({"fwd": lambda: ops.rasterize_fwd(*args, depths.contiguous(), radii, size, size, True),
+                       "bwd": lambda: ops.rasterize_bwd(*args, offsets, ids, alpha, *pairs, *grads)})
     return {"evaluated": evaluated, "composited": composited, "composite_fwd": seconds["fwd"],
             "composite_bwd": seconds["bwd"]}
 

@@ -98,7 +98,8 @@ def test_no_stage_depends_on_code_it_does_not_import():
 def test_the_closure_follows_relative_lazy_and_package_imports():
     closure = code_closure("stages.fit_objects")
     assert {"stages/__init__.py", "pipeline/core/cli.py", "pipeline/__init__.py", "pipeline/splat/__init__.py",
-            "pipeline/splat/csrc/project.cpp", "pipeline/splat/csrc/rasterize.cpp"} <= closure
+            "pipeline/splat/csrc/project.cpp", "pipeline/splat/csrc/sh.cpp",
+            "pipeline/splat/csrc/rasterize.cpp"} <= closure
     assert "pipeline/report/page.py" not in closure
 
 

@@ -1,13 +1,13 @@
-"""The C++ CPU kernels (projection and compositing): built on first use by torch's extension builder, cached,
-wrapped for autograd.
+"""The C++ CPU kernels (projection, SH colours and compositing): built on first use by torch's extension builder,
+cached, wrapped for autograd.
 
-The sources (csrc/project.cpp, csrc/rasterize.cpp) are compiled with g++ and OpenMP through ninja the first time it is
-needed and cached under $TORCH_EXTENSIONS_DIR (default ~/.cache/torch_extensions), in a folder named by the sources'
-content and the torch installation they build against, by the path this process imported it from: every checkout of
-the same kernel that reaches one environment by one path shares one build, and a changed source, another torch or
-another path to it (a symlinked .venv) builds its own. ninja rebuilds whenever the compile command changes, and the
-command names torch's headers by that path, so two paths sharing one folder would rebuild it for each in turn. It
-registers torch ops under torch.ops.grasplat_splat.
+The sources (csrc/project.cpp, csrc/sh.cpp, csrc/rasterize.cpp) are compiled with g++ and OpenMP through ninja the
+first time they are needed and cached under $TORCH_EXTENSIONS_DIR (default ~/.cache/torch_extensions), in a folder
+named by the sources' content and the torch installation they build against, by the path this process imported it
+from: every checkout of the same kernel that reaches one environment by one path shares one build, and a changed
+source, another torch or another path to it (a symlinked .venv) builds its own. ninja rebuilds whenever the compile
+command changes, and the command names torch's headers by that path, so two paths sharing one folder would rebuild
+it for each in turn. It registers torch ops under torch.ops.grasplat_splat.
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ import torch
 from torch import Tensor
 
 from pipeline.core import atomic
-from pipeline.splat import brute
+from pipeline.splat import brute, sh
 from pipeline.splat.constants import EPS2D, NEAR_PLANE
 
-SOURCES = [Path(__file__).parent / "csrc" / name for name in ("project.cpp", "rasterize.cpp")]
+SOURCES = [Path(__file__).parent / "csrc" / name for name in ("project.cpp", "sh.cpp", "rasterize.cpp")]
 
 
 class KernelUnavailable(RuntimeError):
@@ -92,13 +92,39 @@ def project(means: Tensor, quats: Tensor, log_scales: Tensor, viewmats: Tensor, 
                           viewmats.to(dtype).contiguous(), Ks.to(dtype).contiguous(), width, height, eps2d, near_plane)
 
 
+class _SHColors(torch.autograd.Function):
+    @staticmethod
+    def forward(ctx, coeffs: Tensor, means: Tensor, centres: Tensor) -> Tensor:
+        ctx.save_for_backward(coeffs, means, centres)
+        return torch.ops.grasplat_splat.sh_fwd(coeffs, means, centres)
+
+    @staticmethod
+    def backward(ctx, v_colors: Tensor):
+        return (*torch.ops.grasplat_splat.sh_bwd(*ctx.saved_tensors, v_colors), None)
+
+
+def sh_colors(coeffs: Tensor, means: Tensor, viewmats: Tensor) -> Tensor:
+    """sh.sh_colors's twin in the C++ kernel: per-camera colours [C, N, 3], same arguments.
+
+    Differentiable w.r.t. the coefficients and the means; degree 0, and cameras that need gradients, take
+    sh.sh_colors.
+    """
+    if sh.sh_degree(coeffs) == 0 or viewmats.requires_grad:
+        return sh.sh_colors(coeffs, means, viewmats)
+    load_kernel()
+    dtype = coeffs.dtype
+    return _SHColors.apply(coeffs.contiguous(), means.to(dtype).contiguous(),
+                           sh.camera_centres(viewmats.to(dtype)).contiguous())
+
+
 class _Composite(torch.autograd.Function):
     @staticmethod
     def forward(ctx, means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor,
                 radii: Tensor, width: int, height: int) -> tuple[Tensor, Tensor]:
-        out, alpha, last, offsets, ids = torch.ops.grasplat_splat.rasterize_fwd(
-            means2d, conics, colors, opacities, depths, radii, width, height)
-        ctx.save_for_backward(means2d, conics, colors, opacities, offsets, ids, alpha, last)
+        record = any(ctx.needs_input_grad[:4])  # the composited pairs, kept for the backward
+        out, alpha, *lists = torch.ops.grasplat_splat.rasterize_fwd(means2d, conics, colors, opacities, depths, radii,
+                                                                    width, height, record)
+        ctx.save_for_backward(means2d, conics, colors, opacities, *lists[:2], alpha, *lists[2:])
         return out, alpha
 
     @staticmethod

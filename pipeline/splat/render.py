@@ -75,9 +75,9 @@ def render(means: Tensor, quats: Tensor, log_scales: Tensor, opacity_logits: Ten
                                                height)
     else:
         opac = torch.sigmoid(opacity_logits)
-        projection = cpu.project if name == "cpu" else brute.project
+        projection, shading = (cpu.project, cpu.sh_colors) if name == "cpu" else (brute.project, sh_colors)
         means2d, conics, depths, valid = projection(means, quats, log_scales, viewmats, Ks, width, height)
-        colors = torch.cat([sh_colors(sh, means, viewmats), depths[..., None]], -1)
+        colors = torch.cat([shading(sh, means, viewmats), depths[..., None]], -1)
         radii = reference.screen_radii(means2d, conics, opac, valid, width, height)
         if name == "brute":
             feats, alpha, _ = brute.composite(means2d, conics, colors, opac, depths, valid, width, height)

@@ -37,6 +37,12 @@ def sh_degree(sh: Tensor) -> int:  # [N, K, 3]
     return degree
 
 
+def camera_centres(viewmats: Tensor) -> Tensor:  # [C, 4, 4] world-to-camera -> [C, 3] world
+    """The camera centres of world-to-camera matrices."""
+    rot, trans = viewmats[:, :3, :3], viewmats[:, :3, 3]
+    return -torch.einsum("cji,cj->ci", rot, trans)
+
+
 def sh_colors(sh: Tensor, means: Tensor, viewmats: Tensor) -> Tensor:
     """Per-camera colours [C, N, 3]: SH at the direction from each camera centre, + 0.5, clamped at 0.
 
@@ -47,8 +53,6 @@ def sh_colors(sh: Tensor, means: Tensor, viewmats: Tensor) -> Tensor:
     degree = sh_degree(sh)
     if degree == 0:
         return torch.clamp_min(SH_C0 * sh[:, 0] + 0.5, 0.0).expand(viewmats.shape[0], -1, -1)
-    rot, trans = viewmats[:, :3, :3], viewmats[:, :3, 3]
-    centres = -torch.einsum("cji,cj->ci", rot, trans)  # [C, 3]
-    dirs = torch.nn.functional.normalize(means[None] - centres[:, None], dim=-1)
+    dirs = torch.nn.functional.normalize(means[None] - camera_centres(viewmats)[:, None], dim=-1)
     basis = sh_basis(dirs, degree)  # [C, N, K]
     return torch.clamp_min(torch.einsum("cnk,nkd->cnd", basis, sh) + 0.5, 0.0)

@@ -4,12 +4,13 @@
 // depths and screen radii, radius 0 meaning culled). Each Gaussian is binned into the 16 x 16 tiles
 // its radius touches; each tile's list is sorted front to back by depth; pixels composite their
 // tile's list with alpha = min(0.999, o exp(-sigma)), skip alpha < 1/255 and stop before the
-// transmittance would reach 1e-4. The backward pass walks each pixel's list back to front,
-// recovering the transmittance by division as gsplat does. Both passes take a tile row's 16 pixels
-// together (struct Row) with each pixel's arithmetic unchanged, and evaluate a Gaussian only at the
-// rows and pixels its alpha can reach 1/255 in (culled from its conic, conservatively, so the skipped
-// pairs are exactly those the loop would skip). Gradients are written per tile and Gaussian (no races,
-// deterministic) and summed per Gaussian afterwards.
+// transmittance would reach 1e-4. The forward pass takes a tile row's 16 pixels together (struct Row)
+// with each pixel's arithmetic unchanged, and evaluates a Gaussian only at the rows and pixels its
+// alpha can reach 1/255 in (culled from its conic, conservatively, so the skipped pairs are exactly
+// those the loop would skip). When gradients are wanted it records each composited (pixel, Gaussian)
+// pair with its exp(-sigma); the backward pass walks those records back to front instead of searching
+// the lists again, recovering the transmittance by division as gsplat does. Gradients are written per
+// tile and Gaussian (no races, deterministic) and summed per Gaussian afterwards.
 #include <ATen/Dispatch.h>
 #include <ATen/Parallel.h>
 #include <ATen/core/Tensor.h>
@@ -19,6 +20,7 @@
 #include <torch/library.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <tuple>
@@ -73,11 +75,13 @@ std::tuple<at::Tensor, at::Tensor> bin(const at::Tensor& means2d, const at::Tens
   at::Tensor ids = at::empty({off[lists.size()]}, at::kInt);
   int32_t* id_ptr = ids.data_ptr<int32_t>();
   at::parallel_for(0, (int64_t)lists.size(), 1, [&](int64_t i0, int64_t i1) {
+    std::vector<std::pair<T, int32_t>> keyed;  // (depth, id): ties stay in id order, as a stable sort keeps them
     for (int64_t i = i0; i < i1; ++i) {
       const int64_t c = i / g.tiles();
-      auto& list = lists[i];
-      std::stable_sort(list.begin(), list.end(), [&](int32_t a, int32_t b) { return dep[c][a] < dep[c][b]; });
-      std::copy(list.begin(), list.end(), id_ptr + off[i]);
+      keyed.clear();
+      for (const int32_t n : lists[i]) keyed.emplace_back(dep[c][n], n);
+      std::sort(keyed.begin(), keyed.end());
+      for (size_t k = 0; k < keyed.size(); ++k) id_ptr[off[i] + k] = keyed[k].second;
     }
   });
   return {offsets, ids};
@@ -109,9 +113,10 @@ void cull_terms(T* b) {
   b[9] = cull ? T(det) : T(0);
 }
 
+// One tile's buffer; without cull, only the Gaussians' parameters and features (the backward needs no more).
 template <typename T>
 std::vector<T> gather_tile(const T* m, const T* con, const T* col, const T* op, const int32_t* ids, int64_t count,
-                           int64_t D) {
+                           int64_t D, bool cull = true) {
   const int64_t S = HEAD + D;
   std::vector<T> buf(count * S);
   for (int64_t k = 0; k < count; ++k) {
@@ -120,8 +125,10 @@ std::vector<T> gather_tile(const T* m, const T* con, const T* col, const T* op, 
     b[0] = m[2 * n], b[1] = m[2 * n + 1];
     b[2] = con[3 * n], b[3] = con[3 * n + 1], b[4] = con[3 * n + 2];
     b[5] = op[n];
-    b[6] = std::log(op[n] / T(ALPHA_MIN)) + T(1e-3);
-    cull_terms(b);
+    if (cull) {
+      b[6] = std::log(op[n] / T(ALPHA_MIN)) + T(1e-3);
+      cull_terms(b);
+    }
     for (int64_t d = 0; d < D; ++d) b[HEAD + d] = col[D * n + d];
   }
   return buf;
@@ -178,7 +185,6 @@ struct Row {
   }
 };
 
-// Composites every tile; with counts, also tallies the pairs (on one thread, so the tally needs no lock).
 // The Gaussians of one tile that reach each of its rows, in list (depth) order: row r's are ids[off[r], off[r + 1]).
 // A Gaussian reaches a row where Row::span's first test passes (the same test, so the lists hold exactly the pairs
 // that test would let through).
@@ -219,11 +225,46 @@ void row_lists(const std::vector<T>& buf, int64_t count, int64_t S, int64_t y0, 
     for (int64_t r = spans[k].first; r < spans[k].second; ++r) out.ids[fill[r]++] = (int32_t)k;
 }
 
+// One tile's composited pairs in compositing order: key (position in the tile's list << 4 | lane), exp(-sigma);
+// row r's are [rows[r - 1], rows[r]) (rows[-1] = 0).
+template <typename T>
+struct TilePairs {
+  std::vector<int32_t> keys;
+  std::vector<T> vis;
+  int64_t rows[TILE] = {0};
+};
+
+// What one thread reuses from tile to tile.
+template <typename T>
+struct TileScratch {
+  std::vector<T> acc;
+  RowLists lists;
+  std::vector<std::pair<int32_t, int32_t>> spans;
+};
+
+// task(i, scratch) for every tile i in [0, count), on torch's threads (or this one when serial), each thread taking
+// the next tile when it is free: tiles differ widely in cost, and a tile's result does not depend on its thread.
+template <typename Scratch, typename F>
+void each_tile(int64_t count, bool serial, const F& task) {
+  std::atomic<int64_t> next{0};
+  const auto worker = [&](int64_t, int64_t) {
+    Scratch scratch;
+    for (int64_t i; (i = next++) < count;) task(i, scratch);
+  };
+  if (serial) {
+    worker(0, 1);
+  } else {
+    at::parallel_for(0, at::get_num_threads(), 1, worker);
+  }
+}
+
+// Composites every tile, recording its composited pairs into kept[tile] when kept is given; with counts, also
+// tallies the pairs (on one thread, so the tally needs no lock).
 template <typename T>
 void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors,
                    const at::Tensor& opacities, const at::Tensor& offsets, const at::Tensor& ids, const Grid& g,
-                   int64_t width, int64_t height, at::Tensor& out, at::Tensor& alpha, at::Tensor& last,
-                   Pairs* counts = nullptr) {
+                   int64_t width, int64_t height, at::Tensor& out, at::Tensor& alpha,
+                   std::vector<TilePairs<T>>* kept = nullptr, Pairs* counts = nullptr) {
   const int64_t N = means2d.size(1), D = colors.size(2), S = HEAD + D;
   const T* m = means2d.data_ptr<T>();
   const T* con = conics.data_ptr<T>();
@@ -233,99 +274,85 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
   const int32_t* id = ids.data_ptr<int32_t>();
   T* o = out.data_ptr<T>();
   T* a = alpha.data_ptr<T>();
-  int32_t* l = last.data_ptr<int32_t>();
-  at::parallel_for(0, g.cams * g.tiles(), counts ? g.cams * g.tiles() : 1, [&](int64_t i0, int64_t i1) {
-    std::vector<T> acc(TILE * D);
-    RowLists lists;
-    std::vector<std::pair<int32_t, int32_t>> spans;
-    Pairs* pairs = counts;
-    for (int64_t i = i0; i < i1; ++i) {
-      const int64_t c = i / g.tiles(), t = i % g.tiles();
-      const int64_t x0 = (t % g.tiles_x) * TILE, y0 = (t / g.tiles_x) * TILE, lanes = std::min(TILE, width - x0);
-      const int64_t start = off[i], count = off[i + 1] - off[i];
-      auto buf = gather_tile<T>(m + c * N * 2, con + c * N * 3, col + c * N * D, op + c * N, id + start, count, D);
-      Row<T> row(x0);
-      const int64_t rows = std::min(TILE, height - y0);
-      row_lists(buf, count, S, y0, rows, lists, spans);
-      for (int64_t y = y0; y < y0 + rows; ++y) {
-        const T py = y + T(0.5);
-        T trans[TILE];
-        int32_t open[TILE], last_k[TILE];
-        for (int64_t j = 0; j < TILE; ++j) trans[j] = 1, open[j] = j < lanes, last_k[j] = -1;
-        std::fill(acc.begin(), acc.end(), T(0));
-        int64_t alive = lanes, stop = count;  // stop: the list position at which every pixel was opaque
-        for (int64_t e = lists.off[y - y0]; e < lists.off[y - y0 + 1] && alive > 0; ++e) {
-          const int64_t k = lists.ids[e];
-          const T* b = buf.data() + k * S;
-          const bool reached = row.reach(b, py, open, lanes);
-          if (pairs) pairs->evaluated += row.hi - row.lo;
-          if (!reached) continue;
-          for (int64_t j = row.lo; j < row.hi; ++j) {
-            if (!row.hit[j]) continue;
-            const T al = std::min(T(ALPHA_MAX), b[5] * std::exp(-row.sigma[j]));
-            if (al < T(ALPHA_MIN)) continue;
-            const T next = trans[j] * (1 - al);
-            if (next <= T(T_MIN)) {
-              open[j] = 0, --alive;
-              if (alive == 0) stop = k + 1;
-              continue;
-            }
-            for (int64_t d = 0; d < D; ++d) acc[j * D + d] += b[HEAD + d] * al * trans[j];
-            trans[j] = next;
-            last_k[j] = (int32_t)k;
-            if (pairs) ++pairs->composited;
+  Pairs* pairs = counts;
+  each_tile<TileScratch<T>>(g.cams * g.tiles(), counts != nullptr, [&](int64_t i, TileScratch<T>& scratch) {
+    std::vector<T>& acc = scratch.acc;
+    RowLists& lists = scratch.lists;
+    acc.resize(TILE * D);
+    const int64_t c = i / g.tiles(), t = i % g.tiles();
+    const int64_t x0 = (t % g.tiles_x) * TILE, y0 = (t / g.tiles_x) * TILE, lanes = std::min(TILE, width - x0);
+    const int64_t start = off[i], count = off[i + 1] - off[i];
+    auto buf = gather_tile<T>(m + c * N * 2, con + c * N * 3, col + c * N * D, op + c * N, id + start, count, D);
+    Row<T> row(x0);
+    const int64_t rows = std::min(TILE, height - y0);
+    row_lists(buf, count, S, y0, rows, lists, scratch.spans);
+    TilePairs<T>* record = kept ? &(*kept)[i] : nullptr;
+    for (int64_t y = y0; y < y0 + rows; ++y) {
+      const T py = y + T(0.5);
+      T trans[TILE];
+      int32_t open[TILE];
+      for (int64_t j = 0; j < TILE; ++j) trans[j] = 1, open[j] = j < lanes;
+      std::fill(acc.begin(), acc.end(), T(0));
+      int64_t alive = lanes, stop = count;  // stop: the list position at which every pixel was opaque
+      for (int64_t e = lists.off[y - y0]; e < lists.off[y - y0 + 1] && alive > 0; ++e) {
+        const int64_t k = lists.ids[e];
+        const T* b = buf.data() + k * S;
+        const bool reached = row.reach(b, py, open, lanes);
+        if (pairs) pairs->evaluated += row.hi - row.lo;
+        if (!reached) continue;
+        for (int64_t j = row.lo; j < row.hi; ++j) {
+          if (!row.hit[j]) continue;
+          const T vis = std::exp(-row.sigma[j]), al = std::min(T(ALPHA_MAX), b[5] * vis);
+          if (al < T(ALPHA_MIN)) continue;
+          const T next = trans[j] * (1 - al);
+          if (next <= T(T_MIN)) {
+            open[j] = 0, --alive;
+            if (alive == 0) stop = k + 1;
+            continue;
           }
+          for (int64_t d = 0; d < D; ++d) acc[j * D + d] += b[HEAD + d] * al * trans[j];
+          trans[j] = next;
+          if (record) record->keys.push_back((int32_t)(k << 4 | j)), record->vis.push_back(vis);
+          if (pairs) ++pairs->composited;
         }
-        if (pairs) pairs->visited += TILE * stop;
-        for (int64_t j = 0; j < lanes; ++j) {
-          const int64_t p = (c * height + y) * width + x0 + j;
-          for (int64_t d = 0; d < D; ++d) o[p * D + d] = acc[j * D + d];
-          a[p] = 1 - trans[j];
-          l[p] = last_k[j];
-        }
+      }
+      if (pairs) pairs->visited += TILE * stop;
+      if (record) std::fill(record->rows + (y - y0), record->rows + TILE, (int64_t)record->keys.size());
+      for (int64_t j = 0; j < lanes; ++j) {
+        const int64_t p = (c * height + y) * width + x0 + j;
+        for (int64_t d = 0; d < D; ++d) o[p * D + d] = acc[j * D + d];
+        a[p] = 1 - trans[j];
       }
     }
   });
 }
 
-// Gradients of one tile into its slots: per listed Gaussian, mean (2), conic (3), opacity (1), features (D). Each
-// slot takes its pixels' terms in pixel order, as a pixel-by-pixel walk would.
+// Gradients of one tile into its slots from its composited pairs (keys, vis; row r's in [rows[r], rows[r + 1])): per
+// listed Gaussian, mean (2), conic (3), opacity (1), features (D). Each row's pairs are walked back to front a
+// Gaussian at a time, its lanes in order, so each slot takes its pixels' terms in pixel order.
 template <typename T>
 void backward_tile(const std::vector<T>& buf, int64_t D, int64_t x0, int64_t y0, int64_t width, int64_t height,
-                   int64_t c, const T* alpha, const int32_t* last, const T* v_out, const T* v_alpha, T* slots) {
-  const int64_t S = HEAD + D, G = 6 + D, lanes = std::min(TILE, width - x0);
-  std::vector<T> behind(TILE * D);
-  Row<T> row(x0);
-  const int64_t rows = std::min(TILE, height - y0);
-  RowLists lists;
-  std::vector<std::pair<int32_t, int32_t>> spans;
-  row_lists(buf, (int64_t)buf.size() / S, S, y0, rows, lists, spans);
-  for (int64_t y = y0; y < y0 + rows; ++y) {
-    const T py = y + T(0.5);
-    const int64_t p0 = (c * height + y) * width + x0;
+                   int64_t c, const int32_t* keys, const T* vis, const int64_t* rows_off, const T* alpha,
+                   const T* v_out, const T* v_alpha, T* slots, std::vector<T>& behind) {
+  const int64_t S = HEAD + D, G = 6 + D, lanes = std::min(TILE, width - x0), rows = std::min(TILE, height - y0);
+  behind.resize(TILE * D);
+  for (int64_t r = 0; r < rows; ++r) {
+    const T py = (y0 + r) + T(0.5);
+    const int64_t p0 = (c * height + y0 + r) * width + x0;
     T t_final[TILE], trans[TILE];
-    int32_t open[TILE];
-    int64_t top = -1;
-    for (int64_t j = 0; j < TILE; ++j) {
-      t_final[j] = trans[j] = j < lanes ? 1 - alpha[p0 + j] : T(1);
-      top = std::max<int64_t>(top, j < lanes ? last[p0 + j] : -1);
-      open[j] = 0;
-    }
+    for (int64_t j = 0; j < TILE; ++j) t_final[j] = trans[j] = j < lanes ? 1 - alpha[p0 + j] : T(1);
     std::fill(behind.begin(), behind.end(), T(0));
-    for (int64_t e = lists.off[y - y0 + 1] - 1; e >= lists.off[y - y0]; --e) {
-      const int64_t k = lists.ids[e];
-      if (k > top) continue;
-      for (int64_t j = 0; j < lanes; ++j) open[j] = k <= last[p0 + j];
-      const T* b = buf.data() + k * S;
-      if (!row.reach(b, py, open, lanes)) continue;
-      T* s = slots + k * G;
-      for (int64_t j = row.lo; j < row.hi; ++j) {
-        if (!row.hit[j]) continue;
-        const int64_t p = p0 + j;
-        const T dx = row.dx[j], dy = py - b[1];
-        const T vis = std::exp(-row.sigma[j]), raw = b[5] * vis;
-        const T al = std::min(T(ALPHA_MAX), raw);
-        if (al < T(ALPHA_MIN)) continue;
+    for (int64_t end = rows_off[r + 1], first; end > rows_off[r]; end = first) {
+      const int32_t k = keys[end - 1] >> 4;
+      for (first = end - 1; first > rows_off[r] && (keys[first - 1] >> 4) == k; --first) {
+      }
+      const T* b = buf.data() + (int64_t)k * S;
+      T* s = slots + (int64_t)k * G;
+      const T dy = py - b[1];
+      for (int64_t e = first; e < end; ++e) {
+        const int64_t j = keys[e] & (TILE - 1), p = p0 + j;
+        const T dx = ((x0 + j) + T(0.5)) - b[0];
+        const T raw = b[5] * vis[e], al = std::min(T(ALPHA_MAX), raw);
         const T ra = 1 / (1 - al);
         trans[j] *= ra;
         const T fac = al * trans[j];
@@ -344,11 +371,33 @@ void backward_tile(const std::vector<T>& buf, int64_t D, int64_t x0, int64_t y0,
           s[2] += T(0.5) * v_sigma * dx * dx;
           s[3] += v_sigma * dx * dy;
           s[4] += T(0.5) * v_sigma * dy * dy;
-          s[5] += vis * v_al;
+          s[5] += vis[e] * v_al;
         }
       }
     }
   }
+}
+
+// The tiles' recorded pairs in one set of tensors: offsets [tiles * TILE + 1] per tile row, keys [P], vis [P].
+template <typename T>
+std::tuple<at::Tensor, at::Tensor, at::Tensor> flatten(const std::vector<TilePairs<T>>& kept,
+                                                       const at::TensorOptions& opts) {
+  const int64_t tiles = (int64_t)kept.size();
+  at::Tensor offsets = at::empty({tiles * TILE + 1}, at::kLong);
+  int64_t* off = offsets.data_ptr<int64_t>();
+  off[0] = 0;
+  for (int64_t i = 0; i < tiles; ++i)
+    for (int64_t r = 0; r < TILE; ++r) off[i * TILE + r + 1] = off[i * TILE] + kept[i].rows[r];
+  at::Tensor keys = at::empty({off[tiles * TILE]}, at::kInt), vis = at::empty({off[tiles * TILE]}, opts);
+  int32_t* kp = keys.data_ptr<int32_t>();
+  T* vp = vis.data_ptr<T>();
+  at::parallel_for(0, tiles, 1, [&](int64_t i0, int64_t i1) {
+    for (int64_t i = i0; i < i1; ++i) {
+      std::copy(kept[i].keys.begin(), kept[i].keys.end(), kp + off[i * TILE]);
+      std::copy(kept[i].vis.begin(), kept[i].vis.end(), vp + off[i * TILE]);
+    }
+  });
+  return {offsets, keys, vis};
 }
 
 void check_inputs(const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors,
@@ -364,23 +413,28 @@ void check_inputs(const at::Tensor& means2d, const at::Tensor& conics, const at:
   }
 }
 
-std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_fwd(
+// Features [C, H, W, D], alpha [C, H, W], the tile lists (offsets, ids) and, when record is set, the composited pairs
+// (offsets per tile row, keys, exp(-sigma)) that rasterize_bwd walks.
+std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_fwd(
     const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors, const at::Tensor& opacities,
-    const at::Tensor& depths, const at::Tensor& radii, int64_t width, int64_t height) {
+    const at::Tensor& depths, const at::Tensor& radii, int64_t width, int64_t height, bool record) {
   check_inputs(means2d, conics, colors, opacities);
   TORCH_CHECK(width > 0 && height > 0, "image size must be positive");
   const Grid g{means2d.size(0), (width + TILE - 1) / TILE, (height + TILE - 1) / TILE};
   const auto opts = means2d.options();
   at::Tensor out = at::zeros({g.cams, height, width, colors.size(2)}, opts);
   at::Tensor alpha = at::zeros({g.cams, height, width}, opts);
-  at::Tensor last = at::empty({g.cams, height, width}, at::kInt);
-  at::Tensor offsets, ids;
+  at::Tensor offsets, ids, pair_offsets = at::zeros({1}, at::kLong), keys = at::empty({0}, at::kInt);
+  at::Tensor vis = at::empty({0}, opts);
   AT_DISPATCH_FLOATING_TYPES(means2d.scalar_type(), "rasterize_fwd", [&] {
     std::tie(offsets, ids) = bin<scalar_t>(means2d, radii.contiguous().to(means2d.scalar_type()),
                                            depths.contiguous(), g);
-    forward_tiles<scalar_t>(means2d, conics, colors, opacities, offsets, ids, g, width, height, out, alpha, last);
+    std::vector<TilePairs<scalar_t>> kept(record ? g.cams * g.tiles() : 0);
+    forward_tiles<scalar_t>(means2d, conics, colors, opacities, offsets, ids, g, width, height, out, alpha,
+                            record ? &kept : nullptr);
+    if (record) std::tie(pair_offsets, keys, vis) = flatten(kept, opts);
   });
-  return {out, alpha, last, offsets, ids};
+  return {out, alpha, offsets, ids, pair_offsets, keys, vis};
 }
 
 // The forward's pair counts [visited, evaluated, composited] (one thread; for benchmarks, not for training).
@@ -392,11 +446,10 @@ at::Tensor rasterize_pairs(const at::Tensor& means2d, const at::Tensor& conics, 
   const auto opts = means2d.options();
   at::Tensor out = at::zeros({g.cams, height, width, colors.size(2)}, opts);
   at::Tensor alpha = at::zeros({g.cams, height, width}, opts);
-  at::Tensor last = at::empty({g.cams, height, width}, at::kInt);
   Pairs counts;
   AT_DISPATCH_FLOATING_TYPES(means2d.scalar_type(), "rasterize_pairs", [&] {
     auto [offsets, ids] = bin<scalar_t>(means2d, radii.contiguous().to(means2d.scalar_type()), depths.contiguous(), g);
-    forward_tiles<scalar_t>(means2d, conics, colors, opacities, offsets, ids, g, width, height, out, alpha, last,
+    forward_tiles<scalar_t>(means2d, conics, colors, opacities, offsets, ids, g, width, height, out, alpha, nullptr,
                             &counts);
   });
   at::Tensor result = at::empty({3}, at::kLong);
@@ -404,14 +457,18 @@ at::Tensor rasterize_pairs(const at::Tensor& means2d, const at::Tensor& conics, 
   return result;
 }
 
+// Gradients of means2d, conics, colors and opacities from those of the features and alpha, by rasterize_fwd's
+// recorded pairs.
 std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_bwd(
     const at::Tensor& means2d, const at::Tensor& conics, const at::Tensor& colors, const at::Tensor& opacities,
-    const at::Tensor& offsets, const at::Tensor& ids, const at::Tensor& alpha, const at::Tensor& last,
-    const at::Tensor& v_out, const at::Tensor& v_alpha) {
+    const at::Tensor& offsets, const at::Tensor& ids, const at::Tensor& alpha, const at::Tensor& pair_offsets,
+    const at::Tensor& keys, const at::Tensor& vis, const at::Tensor& v_out, const at::Tensor& v_alpha) {
   check_inputs(means2d, conics, colors, opacities);
   const int64_t C = means2d.size(0), N = means2d.size(1), D = colors.size(2), G = 6 + D;
   const int64_t height = alpha.size(1), width = alpha.size(2);
   const Grid g{C, (width + TILE - 1) / TILE, (height + TILE - 1) / TILE};
+  TORCH_CHECK(pair_offsets.numel() == g.cams * g.tiles() * TILE + 1 && keys.numel() == vis.numel(),
+              "the recorded pairs do not match the image: render with record=True");
   at::Tensor v_means = at::zeros_like(means2d), v_conics = at::zeros_like(conics);
   at::Tensor v_colors = at::zeros_like(colors), v_opac = at::zeros_like(opacities);
   AT_DISPATCH_FLOATING_TYPES(means2d.scalar_type(), "rasterize_bwd", [&] {
@@ -420,17 +477,16 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_bwd(
     const int32_t* id = ids.data_ptr<int32_t>();
     const at::Tensor vo = v_out.contiguous(), va = v_alpha.contiguous();
     std::vector<T> slots(ids.numel() * G, T(0));
-    at::parallel_for(0, g.cams * g.tiles(), 1, [&](int64_t i0, int64_t i1) {
-      for (int64_t i = i0; i < i1; ++i) {
-        const int64_t c = i / g.tiles(), t = i % g.tiles(), count = off[i + 1] - off[i];
-        if (count == 0) continue;
-        auto buf = gather_tile<T>(means2d.data_ptr<T>() + c * N * 2, conics.data_ptr<T>() + c * N * 3,
-                                  colors.data_ptr<T>() + c * N * D, opacities.data_ptr<T>() + c * N, id + off[i],
-                                  count, D);
-        backward_tile<T>(buf, D, (t % g.tiles_x) * TILE, (t / g.tiles_x) * TILE, width, height, c,
-                         alpha.data_ptr<T>(), last.data_ptr<int32_t>(), vo.data_ptr<T>(), va.data_ptr<T>(),
-                         slots.data() + off[i] * G);
-      }
+    const int64_t* pair_off = pair_offsets.data_ptr<int64_t>();
+    each_tile<std::vector<T>>(g.cams * g.tiles(), false, [&](int64_t i, std::vector<T>& behind) {
+      const int64_t c = i / g.tiles(), t = i % g.tiles(), count = off[i + 1] - off[i];
+      if (pair_off[(i + 1) * TILE] == pair_off[i * TILE]) return;
+      auto buf = gather_tile<T>(means2d.data_ptr<T>() + c * N * 2, conics.data_ptr<T>() + c * N * 3,
+                                colors.data_ptr<T>() + c * N * D, opacities.data_ptr<T>() + c * N, id + off[i], count,
+                                D, false);
+      backward_tile<T>(buf, D, (t % g.tiles_x) * TILE, (t / g.tiles_x) * TILE, width, height, c,
+                       keys.data_ptr<int32_t>(), vis.data_ptr<T>(), pair_off + i * TILE, alpha.data_ptr<T>(),
+                       vo.data_ptr<T>(), va.data_ptr<T>(), slots.data() + off[i] * G, behind);
     });
     T* vm = v_means.data_ptr<T>();
     T* vc = v_conics.data_ptr<T>();
@@ -456,9 +512,10 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor> rasterize_bwd(
 
 TORCH_LIBRARY(grasplat_splat, m) {
   m.def("rasterize_fwd(Tensor means2d, Tensor conics, Tensor colors, Tensor opacities, Tensor depths, "
-        "Tensor radii, int width, int height) -> (Tensor, Tensor, Tensor, Tensor, Tensor)");
+        "Tensor radii, int width, int height, bool record) -> (Tensor, Tensor, Tensor, Tensor, Tensor, Tensor, Tensor)");
   m.def("rasterize_bwd(Tensor means2d, Tensor conics, Tensor colors, Tensor opacities, Tensor offsets, "
-        "Tensor ids, Tensor alpha, Tensor last, Tensor v_out, Tensor v_alpha) -> (Tensor, Tensor, Tensor, Tensor)");
+        "Tensor ids, Tensor alpha, Tensor pair_offsets, Tensor keys, Tensor vis, Tensor v_out, Tensor v_alpha) "
+        "-> (Tensor, Tensor, Tensor, Tensor)");
   m.def("rasterize_pairs(Tensor means2d, Tensor conics, Tensor colors, Tensor opacities, Tensor depths, "
         "Tensor radii, int width, int height) -> Tensor");
 }

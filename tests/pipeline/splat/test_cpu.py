@@ -93,6 +93,36 @@ def test_fused_projection_gradients_match_finite_differences_and_cameras_with_gr
     assert moving.grad is not None and moving.grad.abs().sum() > 0
 
 
+@pytest.mark.parametrize("coeffs", [4, 9, 16])
+def test_fused_sh_colours_match_the_torch_ones_and_finite_differences(coeffs):
+    means, *_, sh = scene(30, seed=coeffs, sh_coeffs=coeffs)
+    sh[:5] = -2.0  # colours clamped at 0, whose gradient stops there as clamp_min's does
+    views, _ = cameras(8, 8)
+    results = []
+    for shading in (cpu.sh_colors, sh_colors):
+        inputs = [sh.clone().requires_grad_(), means.clone().requires_grad_()]
+        out = shading(*inputs, views)
+        weights = torch.linspace(-1.0, 2.0, out.numel(), dtype=out.dtype).reshape(out.shape)
+        results.append((out, torch.autograd.grad((out * weights).sum(), inputs)))
+    (fused, fused_grads), (oracle, oracle_grads) = results
+    assert (fused == 0).any()
+    torch.testing.assert_close(fused, oracle, atol=1e-14, rtol=0)
+    for a, b in zip(fused_grads, oracle_grads, strict=True):
+        assert (a - b).norm() <= 1e-12 * b.norm()
+    assert torch.autograd.gradcheck(lambda *p: cpu.sh_colors(*p, views), [sh[5:].clone().requires_grad_(),
+                                                                           means[5:].clone().requires_grad_()])
+    single = [t.float() for t in (sh, means, views)]
+    torch.testing.assert_close(cpu.sh_colors(*single), sh_colors(*single), atol=2e-6, rtol=0)
+
+
+def test_fused_sh_leaves_degree_zero_and_cameras_with_gradients_to_torch():
+    means, *_, sh = scene(6, seed=2, sh_coeffs=16)
+    moving = cameras(8, 8)[0].requires_grad_()
+    cpu.sh_colors(sh, means, moving).sum().backward()
+    assert moving.grad is not None and moving.grad.abs().sum() > 0
+    torch.testing.assert_close(cpu.sh_colors(sh[:, :1], means, moving), sh_colors(sh[:, :1], means, moving))
+
+
 def test_kernel_gradients_match_finite_differences():
     params = [t.requires_grad_() for t in scene(4, seed=11)]
     views, Ks = cameras(12, 10)
