@@ -6,12 +6,12 @@ its CUDA-only index kernels and nerfacc's scan (benchmarks.gsplat_peer), whose i
 with the kernel's; and pipeline.splat.reference, the pure-torch tiled rasteriser (the tests' oracle).
 Scene: an object-sized shell of Gaussians (radius 8 cm, SH degree 3) seen from 35 cm with a 40 degree
 field of view, so the object fills the image as in the render stage's views; every backend composites colour and
-depth. Each measurement runs in its own process, so peak memory (resident high-water mark above the process's
-state before the first render, with every backend's code loaded) belongs to one backend and one size alone; times
-are medians of rounds alternating the forward and the forward+backward after a warm-up (benchmarks.rounds). For the
-kernel it also counts the (pixel, Gaussian) pairs its compositing evaluates and composites, and times its
-compositing op's backward against its forward. Run: `python -m benchmarks.bench_rasterizer` (about 6 minutes on 2
-cores).
+depth. Times are medians of rounds that alternate the three backends' forwards and forward+backwards after a
+warm-up (benchmarks.rounds), so the machine's drift falls on all of them alike. Peak memory (resident high-water
+mark of one forward+backward above the process's state with every backend's code loaded) is measured in a process
+of its own per backend and size. For the kernel it also counts the (pixel, Gaussian) pairs its compositing
+evaluates and composites, and times its compositing op's backward against its forward. Run:
+`python -m benchmarks.bench_rasterizer` (about 6 minutes on 2 cores).
 """
 
 from __future__ import annotations
@@ -19,9 +19,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import resource
 import subprocess
 import sys
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -35,6 +35,7 @@ from pipeline.splat.render import render
 from pipeline.splat.sh import sh_colors
 
 COUNTS = (2_000, 10_000, 50_000)
+BACKENDS = ("cpu", "peer", "reference")
 SIZES = (64, 128, 256)
 
 
@@ -53,9 +54,16 @@ def shell_scene(count: int, size: int) -> tuple[list[torch.Tensor], torch.Tensor
     return [p.requires_grad_() for p in params], torch.linalg.inv(c2w)[None], K[None]
 
 
-def _rss_mb() -> float:
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * resource.getpagesize() / 2**20
+def _status_mb(field: str) -> float:
+    """A memory field of /proc/self/status (VmRSS, VmHWM) in MB."""
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith(field + ":")) / 1024
+
+
+def _reset_peak() -> None:
+    """Sets this process's resident high-water mark to its current size (it starts at the parent's when forked)."""
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")
 
 
 def _features(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tensor, size: int,
@@ -67,10 +75,9 @@ def _features(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tensor, s
     return torch.cat([out.rgb, out.depth, out.alpha], -1)
 
 
-def measure(backend: str, count: int, size: int) -> dict:
-    """Seconds per forward and per forward+backward, and peak memory in MB, in this process."""
-    params, view, K = shell_scene(count, size)
-    rounds = 3 if backend != "cpu" and count * size > 10_000 * 128 else 5
+def steps(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tensor, size: int,
+          backend: str) -> dict[str, Callable[[], object]]:
+    """One backend's forward and forward+backward on the scene."""
 
     def forward():
         with torch.no_grad():
@@ -79,15 +86,31 @@ def measure(backend: str, count: int, size: int) -> dict:
     def both():
         _features(params, view, K, size, backend).sum().backward()
 
+    return {"forward": forward, "forward_backward": both}
+
+
+def timings(count: int, size: int) -> dict[str, dict[str, float]]:
+    """Seconds per forward and per forward+backward of every backend, in rounds alternating all of them."""
+    params, view, K = shell_scene(count, size)
+    rounds = 3 if count * size > 10_000 * 128 else 5
+    with gsplat_peer.cpu_ports():
+        cases = {(b, name): fn for b in BACKENDS for name, fn in steps(params, view, K, size, b).items()}
+        seconds = medians(cases, rounds)
+    return {b: {name: seconds[(b, name)] for name in ("forward", "forward_backward")} for b in BACKENDS}
+
+
+def measure(backend: str, count: int, size: int) -> dict:
+    """Peak memory in MB of one forward+backward in this process, with the backend's extra figures."""
+    params, view, K = shell_scene(count, size)
     with gsplat_peer.cpu_ports():  # imports gsplat and nerfacc
         if backend == "cpu":
             cpu.load_kernel()
-        base = _rss_mb()
-        both()
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 - base
-        timings = medians({"forward": forward, "forward_backward": both}, rounds)
+        _reset_peak()
+        base = _status_mb("VmRSS")
+        steps(params, view, K, size, backend)["forward_backward"]()
+        peak = _status_mb("VmHWM") - base
         extra = {"cpu": composite_ops, "peer": against_kernel}.get(backend, lambda *_: {})(params, view, K, size)
-    return {**timings, "peak_mb": peak, **extra}
+    return {"peak_mb": peak, **extra}
 
 
 def against_kernel(params: list[torch.Tensor], view: torch.Tensor, K: torch.Tensor, size: int) -> dict:
@@ -155,7 +178,8 @@ def main(counts: list[int], sizes: list[int]) -> None:
     print(f"{'gaussians':>9} {'px':>4} " + " ".join(COLUMNS))
     for count in counts:
         for size in sizes:
-            cells = row(*(_in_subprocess(backend, count, size) for backend in ("cpu", "peer", "reference")))
+            seconds = timings(count, size)
+            cells = row(*({**seconds[b], **_in_subprocess(b, count, size)} for b in BACKENDS))
             print(f"{count:>9} {size:>4} " + " ".join(f"{c:>{len(h)}}" for c, h in zip(cells, COLUMNS, strict=True)),
                   flush=True)
 
@@ -164,7 +188,8 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--counts", type=int, nargs="+", default=list(COUNTS), help="Gaussians per scene")
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES), help="image edges in pixels")
-    parser.add_argument("--one", nargs=3, metavar=("BACKEND", "COUNT", "SIZE"), help="measure one case, as JSON")
+    parser.add_argument("--one", nargs=3, metavar=("BACKEND", "COUNT", "SIZE"),
+                        help="one backend's memory and extra figures for one case, as JSON")
     args = parser.parse_args()
     if args.one:
         print(json.dumps(measure(args.one[0], int(args.one[1]), int(args.one[2]))))

@@ -90,7 +90,7 @@ std::tuple<at::Tensor, at::Tensor> bin(const at::Tensor& means2d, const at::Tens
 // One tile's Gaussians gathered contiguously: x, y, conic a, b, c, opacity, the largest sigma whose alpha can
 // reach 1/255 (ln(255 o), padded so rounding never skips a kept pair), then the culling terms (below), then D
 // features.
-constexpr int64_t HEAD = 10;
+constexpr int64_t HEAD = 12;
 
 // Where a Gaussian can reach: sigma = a dx^2 / 2 + b dx dy + c dy^2 / 2 stays under the threshold s inside an
 // ellipse, whose rows span |dy| <= sqrt(2 s a / det) and whose row at dy spans dx in -b dy / a +- sqrt(2 s a - det
@@ -98,10 +98,12 @@ constexpr int64_t HEAD = 10;
 // CULL_MARGIN pixels, so every pixel left out has a sigma that the compositing loop, in its own precision, also
 // finds above the threshold: culling only skips pairs that loop would skip, and the images and gradients stay the
 // same to the bit. A nearly degenerate conic (det tiny against a c, where that rounding argument fails) or a
-// non-finite one is not culled.
-constexpr double CULL_SLACK = 2e-3, CULL_PAD = 1e-3, CULL_MARGIN = 0.02, CULL_MIN_DET = 1e-6;
+// non-finite one is not culled. 1 / a and b / a are kept in the buffer's precision, so a row's span is widened by
+// CULL_REL of its extent as well, more than their rounding can move it.
+constexpr double CULL_SLACK = 2e-3, CULL_PAD = 1e-3, CULL_MARGIN = 0.02, CULL_MIN_DET = 1e-6, CULL_REL = 1e-6;
 
-// The culling terms of one Gaussian: [half row span, 2 s' a, det], or an infinite span when it is not culled.
+// The culling terms of one Gaussian: [half row span, 2 s' a, det, 1 / a, b / a], or an infinite span when it is not
+// culled.
 template <typename T>
 void cull_terms(T* b) {
   const double a = b[2], bb = b[3], c = b[4], s = b[6] * (1 + CULL_SLACK) + CULL_PAD, det = a * c - bb * bb;
@@ -111,6 +113,8 @@ void cull_terms(T* b) {
   b[7] = cull ? T(std::sqrt(2 * s * a / det) + CULL_MARGIN) : T(INFINITY);
   b[8] = cull ? T(2 * s * a) : T(0);
   b[9] = cull ? T(det) : T(0);
+  b[10] = cull ? T(1 / a) : T(0);
+  b[11] = cull ? T(bb / a) : T(0);
 }
 
 // One tile's buffer; without cull, only the Gaussians' parameters and features (the backward needs no more).
@@ -141,6 +145,20 @@ struct Pairs {
   int64_t visited = 0, evaluated = 0, composited = 0;
 };
 
+// max(0, ceil(v)) clamped at lanes, and floor(v) clamped to [-1, lanes - 1], without a library call; NaN gives the
+// lower end.
+inline int64_t ceil_in(double v, int64_t lanes) {
+  v = v > -1.0 ? (v < double(lanes) ? v : double(lanes)) : -1.0;
+  const int64_t i = (int64_t)v;  // truncated towards 0: the ceiling for v <= 0
+  return std::max<int64_t>(0, i + (double(i) < v));
+}
+
+inline int64_t floor_in(double v, int64_t lanes) {
+  v = v > -1.0 ? (v < double(lanes - 1) ? v : double(lanes - 1)) : -1.0;
+  const int64_t i = (int64_t)v;  // truncated towards 0: the floor for v >= 0
+  return i - (double(i) > v);
+}
+
 // One tile row's pixels, composited or walked back together: each Gaussian's sigma at the row's pixels it can reach
 // first (branch-free over that span, so the compiler vectorises it), then the per-pixel work of those it reaches,
 // pixel by pixel. Every pixel sees the same operations in the same order as alone, so the results are the same to
@@ -162,10 +180,10 @@ struct Row {
     if (std::abs(dy) > b[7]) return false;
     hi = lanes;
     if (b[7] == INFINITY) return true;
-    const double q = b[8] - b[9] * dy * dy;
-    const double half = (q > 0 ? std::sqrt(q) : 0.0) / b[2] + CULL_MARGIN, centre = b[0] - b[3] * dy / b[2];
-    lo = std::max<int64_t>(0, (int64_t)std::ceil(centre - half - 0.5 - x0));
-    hi = std::min<int64_t>(lanes, (int64_t)std::floor(centre + half - 0.5 - x0) + 1);
+    const double q = b[8] - b[9] * dy * dy, shift = b[11] * dy, reach = (q > 0 ? std::sqrt(q) : 0.0) * b[10];
+    const double half = reach + CULL_REL * (reach + std::abs(shift)) + CULL_MARGIN, centre = b[0] - shift;
+    lo = ceil_in(centre - half - 0.5 - x0, lanes);
+    hi = floor_in(centre + half - 0.5 - x0, lanes) + 1;
     return lo < hi;
   }
 
