@@ -316,7 +316,7 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
         const int64_t k = lists.ids[e];
         const T* b = buf.data() + k * S;
         const bool reached = row.reach(b, py, open, lanes);
-        if (pairs) pairs->evaluated += row.hi - row.lo;
+        if (pairs) pairs->evaluated += std::max<int64_t>(0, row.hi - row.lo);
         if (!reached) continue;
         for (int64_t j = row.lo; j < row.hi; ++j) {
           if (!row.hit[j]) continue;
