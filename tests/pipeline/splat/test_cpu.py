@@ -145,6 +145,20 @@ def _pairs(params, views, Ks, width, height) -> list[int]:
         depths.contiguous(), radii.to(means.dtype).contiguous(), width, height).tolist()
 
 
+def test_kernel_results_do_not_depend_on_the_thread_count():
+    params, views, Ks = scene(3000, seed=9, sh_coeffs=16, dtype=torch.float32), *cameras(80, 72, torch.float32)
+    threads = torch.get_num_threads()
+    results = []
+    try:
+        for count in (1, 3):
+            torch.set_num_threads(count)
+            out, grads = _outputs(params, views, Ks, 80, 72, "cpu")
+            results.append([out.rgb, out.alpha, out.depth, *grads])
+    finally:
+        torch.set_num_threads(threads)
+    assert all(torch.equal(a, b) for a, b in zip(*results, strict=True))
+
+
 def test_culling_evaluates_little_more_than_what_composites():
     params, views, Ks = scene(2000, seed=3, dtype=torch.float32), *cameras(96, 80, torch.float32)
     visited, evaluated, composited = _pairs(params, views, Ks, 96, 80)
