@@ -159,7 +159,7 @@ inline int64_t floor_in(double v, int64_t lanes) {
   return i - (double(i) > v);
 }
 
-// One tile row's pixels, composited or walked back together: each Gaussian's sigma at the row's pixels it can reach
+// One tile row's pixels, composited together: each Gaussian's sigma at the row's pixels it can reach
 // first (branch-free over that span, so the compiler vectorises it), then the per-pixel work of those it reaches,
 // pixel by pixel. Every pixel sees the same operations in the same order as alone, so the results are the same to
 // the bit.
@@ -245,6 +245,8 @@ void row_lists(const std::vector<T>& buf, int64_t count, int64_t S, int64_t y0, 
 
 // One tile's composited pairs in compositing order: key (position in the tile's list << 4 | lane), exp(-sigma);
 // row r's are [rows[r - 1], rows[r]) (rows[-1] = 0).
+static_assert(TILE == 16, "a pair's key keeps its lane in 4 bits");
+constexpr int64_t MAX_RECORDED_LIST = int64_t(1) << 27;  // list positions that fit a key
 template <typename T>
 struct TilePairs {
   std::vector<int32_t> keys;
@@ -345,9 +347,10 @@ void forward_tiles(const at::Tensor& means2d, const at::Tensor& conics, const at
   });
 }
 
-// Gradients of one tile into its slots from its composited pairs (keys, vis; row r's in [rows[r], rows[r + 1])): per
-// listed Gaussian, mean (2), conic (3), opacity (1), features (D). Each row's pairs are walked back to front a
-// Gaussian at a time, its lanes in order, so each slot takes its pixels' terms in pixel order.
+// Gradients of one tile into its slots from its composited pairs (keys, vis; row r's in [rows_off[r],
+// rows_off[r + 1])): per listed Gaussian, mean (2), conic (3), opacity (1), features (D). Each row's pairs are
+// walked back to front a Gaussian at a time, its lanes in order, so each slot takes its pixels' terms in pixel
+// order.
 template <typename T>
 void backward_tile(const std::vector<T>& buf, int64_t D, int64_t x0, int64_t y0, int64_t width, int64_t height,
                    int64_t c, const int32_t* keys, const T* vis, const int64_t* rows_off, const T* alpha,
@@ -447,6 +450,9 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor, at::Tensor, at::Tensor, at::Tenso
   AT_DISPATCH_FLOATING_TYPES(means2d.scalar_type(), "rasterize_fwd", [&] {
     std::tie(offsets, ids) = bin<scalar_t>(means2d, radii.contiguous().to(means2d.scalar_type()),
                                            depths.contiguous(), g);
+    const int64_t* off = offsets.data_ptr<int64_t>();
+    for (int64_t i = 0; record && i < g.cams * g.tiles(); ++i)
+      TORCH_CHECK(off[i + 1] - off[i] < MAX_RECORDED_LIST, "a tile lists too many Gaussians to record its pairs");
     std::vector<TilePairs<scalar_t>> kept(record ? g.cams * g.tiles() : 0);
     forward_tiles<scalar_t>(means2d, conics, colors, opacities, offsets, ids, g, width, height, out, alpha,
                             record ? &kept : nullptr);
