@@ -48,7 +48,8 @@ def image_loss(render: Tensor, target: Tensor) -> Tensor:  # [B, H, W, 3]
 
 
 def alpha_schedule(epoch: int, epochs: int, warmup: int = 0) -> float:
-    """alpha = 0.5 (1 + cos(pi e / E)): 1 (MANO loss only) at the start, 0 (photometric only) at the end; with
-    warmup, alpha stays 1 for the first warmup epochs and the cosine runs over the rest."""
-    e, span = max(0, epoch - warmup), max(1, epochs - warmup)
-    return 0.5 * (1 + math.cos(math.pi * e / span))
+    """The paper's alpha = 0.5 (1 + cos(pi o_curr / o_last)) for epoch o_curr = e of 0 to o_last = E - 1: 1 (MANO
+    loss only) at the first epoch, 0 (photometric only) at the last; with warmup, alpha stays 1 for the first
+    warmup epochs and the cosine runs over the rest (a single epoch left keeps alpha 1)."""
+    e, span = max(0, epoch - warmup), max(1, epochs - 1 - warmup)
+    return 0.5 * (1 + math.cos(math.pi * min(e, span) / span))

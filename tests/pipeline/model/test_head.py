@@ -60,8 +60,10 @@ def test_mano_loss_terms_weights_and_alpha_endpoints():
     assert math.isclose(terms["mano"].item(), 0.03 + 0.0003 + 30, rel_tol=1e-6)  # L_mano: the paper's five
     no_pose = mano_losses(pred, gt, dict(WEIGHTS, pose=0.0, transl=0.0))
     assert no_pose["transl"] == 0
-    assert alpha_schedule(0, 10) == 1.0 and abs(alpha_schedule(10, 10)) < 1e-12 and alpha_schedule(5, 10) == 0.5
-    assert alpha_schedule(4, 10, warmup=4) == 1.0 and alpha_schedule(7, 10, warmup=4) == 0.5
+    assert alpha_schedule(0, 11) == 1.0 and abs(alpha_schedule(10, 11)) < 1e-12 and alpha_schedule(5, 11) == 0.5
+    assert alpha_schedule(4, 11, warmup=4) == 1.0 and alpha_schedule(7, 11, warmup=4) == 0.5
+    assert abs(alpha_schedule(10, 11, warmup=4)) < 1e-12  # the last epoch is photometric only, as in the paper
+    assert alpha_schedule(0, 1) == 1.0 and alpha_schedule(3, 4, warmup=3) == 1.0  # one epoch left: MANO only
 
 
 def test_an_untrained_head_starts_at_the_given_grasp():
