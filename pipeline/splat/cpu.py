@@ -122,9 +122,9 @@ class _Composite(torch.autograd.Function):
     def forward(ctx, means2d: Tensor, conics: Tensor, colors: Tensor, opacities: Tensor, depths: Tensor,
                 radii: Tensor, width: int, height: int) -> tuple[Tensor, Tensor]:
         record = any(ctx.needs_input_grad[:4])  # the composited pairs, kept for the backward
-        out, alpha, *lists = torch.ops.grasplat_splat.rasterize_fwd(means2d, conics, colors, opacities, depths, radii,
-                                                                    width, height, record)
-        ctx.save_for_backward(means2d, conics, colors, opacities, *lists[:2], alpha, *lists[2:])
+        out, alpha, offsets, ids, pair_offsets, keys, vis = torch.ops.grasplat_splat.rasterize_fwd(
+            means2d, conics, colors, opacities, depths, radii, width, height, record)
+        ctx.save_for_backward(means2d, conics, colors, opacities, offsets, ids, alpha, pair_offsets, keys, vis)
         return out, alpha
 
     @staticmethod

@@ -165,7 +165,7 @@ inline int64_t floor_in(double v, int64_t lanes) {
 // the bit.
 template <typename T>
 struct Row {
-  T px[TILE], dx[TILE], sigma[TILE];
+  T px[TILE], sigma[TILE];
   int32_t hit[TILE];
   int64_t x0, lo = 0, hi = 0;  // the lanes [lo, hi) the last reach evaluated
 
@@ -188,14 +188,14 @@ struct Row {
   }
 
   // sigma of Gaussian b at the pixels [lo, hi) of row py; hit: reachable (alpha can pass 1/255) where open; true if
-  // any. Lanes outside [lo, hi) are not touched: the callers walk [lo, hi) only.
+  // any. Lanes outside [lo, hi) are not touched: the caller walks [lo, hi) only.
   bool reach(const T* b, T py, const int32_t* open, int64_t lanes) {
     if (!span(b, py, lanes)) return false;
     const T dy = py - b[1], yy = b[4] * dy * dy;
     int32_t any = 0;
     for (int64_t l = lo; l < hi; ++l) {
-      dx[l] = px[l] - b[0];
-      sigma[l] = T(0.5) * (b[2] * dx[l] * dx[l] + yy) + b[3] * dx[l] * dy;
+      const T dx = px[l] - b[0];
+      sigma[l] = T(0.5) * (b[2] * dx * dx + yy) + b[3] * dx * dy;
       hit[l] = open[l] & !(sigma[l] < 0) & !(sigma[l] > b[6]);
       any |= hit[l];
     }
